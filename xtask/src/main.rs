@@ -1,0 +1,47 @@
+//! `cargo xtask`: project automation for limp-rs (the matklad convention).
+//!
+//! Every subcommand builds what it needs in release mode and writes its outputs under
+//! `target/`, so the main jobs never run unoptimized code.
+
+mod tidy;
+
+use anyhow::{Result, bail};
+use std::path::{Path, PathBuf};
+
+const USAGE: &str = "\
+usage: cargo xtask <command>
+
+commands:
+  tidy     check the architecture invariants of ARCHITECTURE.md
+";
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.first().map(String::as_str) {
+        Some("tidy") => {
+            let problems = tidy::check(&project_root())?;
+            if problems.is_empty() {
+                println!("tidy: all architecture invariants hold");
+                Ok(())
+            } else {
+                for p in &problems {
+                    eprintln!("tidy: {p}");
+                }
+                bail!("{} architecture invariant violation(s)", problems.len())
+            }
+        }
+        Some("-h" | "--help") | None => {
+            print!("{USAGE}");
+            Ok(())
+        }
+        Some(other) => bail!("unknown command `{other}`\n\n{USAGE}"),
+    }
+}
+
+/// The workspace root: the parent of this crate's manifest directory.
+pub fn project_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives in the workspace")
+        .to_path_buf()
+}
