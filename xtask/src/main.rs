@@ -3,6 +3,7 @@
 //! Every subcommand builds what it needs in release mode and writes its outputs under
 //! `target/`, so the main jobs never run unoptimized code.
 
+mod bench;
 mod tidy;
 
 use anyhow::{Result, bail};
@@ -13,6 +14,8 @@ usage: cargo xtask <command>
 
 commands:
   tidy     check the architecture invariants of ARCHITECTURE.md
+  bench    run every criterion bench in release and print one table of medians
+           [--quick] [--filter SUBSTRING] [-p PACKAGE]
 ";
 
 fn main() -> Result<()> {
@@ -30,6 +33,7 @@ fn main() -> Result<()> {
                 bail!("{} architecture invariant violation(s)", problems.len())
             }
         }
+        Some("bench") => bench::run(&project_root(), &bench::BenchArgs::parse(&args[1..])?),
         Some("-h" | "--help") | None => {
             print!("{USAGE}");
             Ok(())
