@@ -5,6 +5,7 @@
 
 mod error;
 mod geometry;
+mod intrinsic_delaunay;
 mod laplacian;
 mod mass;
 mod operators;
@@ -19,6 +20,7 @@ pub use geometry::{
     face_hat_gradients_vjp, triangle_area, triangle_cotans, triangle_cotans_vjp,
     validate_corner_lengths,
 };
+pub use intrinsic_delaunay::{DELAUNAY_TOLERANCE, IntrinsicDelaunay, IntrinsicDelaunayOptions};
 pub use laplacian::{LaplacianAssembly, cotan_laplacian, intrinsic_cotan_laplacian};
 pub use mass::{DualAreaKind, lumped_mass, lumped_mass_vjp, vertex_dual_areas};
 pub use operators::{
