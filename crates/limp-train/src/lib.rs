@@ -1,0 +1,22 @@
+//! Training and evaluation of LIMP models.
+//!
+//! - [`schedule`]: the phased loss schedule (which terms are on, with which weights, for how
+//!   many steps), with the authors' released FAUST schedule as a preset.
+//! - [`align`]: rigid alignment of point sets (orthogonal Procrustes, reflections optional), used
+//!   by the evaluation metrics.
+//!
+//! ```
+//! use limp_train::schedule::Schedule;
+//! let schedule = Schedule::released(0.01);
+//! assert_eq!(schedule.phases.len(), 4);
+//! let (index, phase) = schedule.phase_at(0).unwrap();
+//! assert_eq!((index, phase.weights.interp_geodesic), (0, 0.0));
+//! ```
+//!
+//! # Current state / limitations
+//! The schedule and alignment are in place; the training loop lands with the model, losses and
+//! data crates.
+#![deny(missing_docs)]
+
+pub mod align;
+pub mod schedule;
