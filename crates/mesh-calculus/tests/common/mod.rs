@@ -1,0 +1,270 @@
+//! Small mesh generators for the property tests: jittered icospheres, tori and grids with
+//! boundary, random rigid motions and scales, all seeded so a failing case replays exactly.
+#![allow(dead_code)]
+
+use proptest::prelude::*;
+
+/// A triangle mesh as plain buffers.
+#[derive(Debug, Clone)]
+pub struct Mesh {
+    pub positions: Vec<[f64; 3]>,
+    pub faces: Vec<[u32; 3]>,
+    /// Whether the mesh has no boundary.
+    pub closed: bool,
+}
+
+/// SplitMix64: a tiny deterministic generator, so that a proptest seed pins the whole mesh.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [-1, 1).
+    pub fn symmetric(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+    pub fn vector(&mut self, n: usize) -> Vec<f64> {
+        (0..n).map(|_| self.symmetric()).collect()
+    }
+    pub fn points(&mut self, n: usize) -> Vec<[f64; 3]> {
+        (0..n).map(|_| [self.symmetric(), self.symmetric(), self.symmetric()]).collect()
+    }
+}
+
+fn normalize(p: [f64; 3]) -> [f64; 3] {
+    let n = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+    [p[0] / n, p[1] / n, p[2] / n]
+}
+
+/// Unit icosphere after `subdivisions` 1-to-4 splits (12, 42, 162, 642, ... vertices).
+pub fn icosphere(subdivisions: usize) -> Mesh {
+    let t = (1.0 + 5.0f64.sqrt()) / 2.0;
+    let mut positions: Vec<[f64; 3]> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .into_iter()
+    .map(normalize)
+    .collect();
+    let mut faces: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..subdivisions {
+        let mut midpoints = std::collections::HashMap::new();
+        let mut midpoint = |a: u32, b: u32, positions: &mut Vec<[f64; 3]>| -> u32 {
+            *midpoints.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                let (p, q) = (positions[a as usize], positions[b as usize]);
+                positions.push(normalize([p[0] + q[0], p[1] + q[1], p[2] + q[2]]));
+                (positions.len() - 1) as u32
+            })
+        };
+        let mut next = Vec::with_capacity(4 * faces.len());
+        for &[a, b, c] in &faces {
+            let ab = midpoint(a, b, &mut positions);
+            let bc = midpoint(b, c, &mut positions);
+            let ca = midpoint(c, a, &mut positions);
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        faces = next;
+    }
+    Mesh { positions, faces, closed: true }
+}
+
+/// Torus with `major × minor` vertices, radii 1 and 0.4, quads split along one diagonal.
+pub fn torus(major: usize, minor: usize) -> Mesh {
+    let mut positions = Vec::with_capacity(major * minor);
+    for i in 0..major {
+        let u = std::f64::consts::TAU * i as f64 / major as f64;
+        for j in 0..minor {
+            let v = std::f64::consts::TAU * j as f64 / minor as f64;
+            let r = 1.0 + 0.4 * v.cos();
+            positions.push([r * u.cos(), r * u.sin(), 0.4 * v.sin()]);
+        }
+    }
+    let index = |i: usize, j: usize| ((i % major) * minor + (j % minor)) as u32;
+    let mut faces = Vec::with_capacity(2 * major * minor);
+    for i in 0..major {
+        for j in 0..minor {
+            let (a, b, c, d) = (index(i, j), index(i + 1, j), index(i + 1, j + 1), index(i, j + 1));
+            faces.push([a, b, c]);
+            faces.push([a, c, d]);
+        }
+    }
+    Mesh { positions, faces, closed: true }
+}
+
+/// Planar grid of `nx × ny` vertices on [0, nx−1] × [0, ny−1], quads split along alternating
+/// diagonals, with boundary.
+pub fn grid(nx: usize, ny: usize) -> Mesh {
+    let mut positions = Vec::with_capacity(nx * ny);
+    for j in 0..ny {
+        for i in 0..nx {
+            positions.push([i as f64, j as f64, 0.0]);
+        }
+    }
+    let index = |i: usize, j: usize| (j * nx + i) as u32;
+    let mut faces = Vec::new();
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            let (a, b, c, d) = (index(i, j), index(i + 1, j), index(i + 1, j + 1), index(i, j + 1));
+            if (i + j) % 2 == 0 {
+                faces.extend([[a, b, c], [a, c, d]]);
+            } else {
+                faces.extend([[a, b, d], [b, c, d]]);
+            }
+        }
+    }
+    Mesh { positions, faces, closed: false }
+}
+
+/// Mean edge length over the faces (each interior edge counted twice; fine for a jitter scale).
+pub fn mean_face_edge_length(mesh: &Mesh) -> f64 {
+    let mut total = 0.0;
+    for face in &mesh.faces {
+        for c in 0..3 {
+            let p = mesh.positions[face[c] as usize];
+            let q = mesh.positions[face[(c + 1) % 3] as usize];
+            total += ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+        }
+    }
+    total / (3 * mesh.faces.len()) as f64
+}
+
+/// Moves every vertex by up to `amount` × the mean edge length in each coordinate.
+pub fn jitter(mesh: &mut Mesh, amount: f64, rng: &mut Rng) {
+    let scale = amount * mean_face_edge_length(mesh);
+    for p in &mut mesh.positions {
+        for x in p.iter_mut() {
+            *x += scale * rng.symmetric();
+        }
+    }
+}
+
+/// A random rotation (from a random unit quaternion), scale and translation.
+#[derive(Debug, Clone, Copy)]
+pub struct Similarity {
+    pub rotation: [[f64; 3]; 3],
+    pub scale: f64,
+    pub translation: [f64; 3],
+}
+
+impl Similarity {
+    pub fn random(rng: &mut Rng) -> Self {
+        let q = loop {
+            let q = [rng.symmetric(), rng.symmetric(), rng.symmetric(), rng.symmetric()];
+            let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if n > 0.1 && n <= 1.0 {
+                break q.map(|x| x / n);
+            }
+        };
+        let [w, x, y, z] = q;
+        let rotation = [
+            [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+            [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
+            [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
+        ];
+        // Scales from 1/8 to 8, translations up to 10 units.
+        let scale = 8f64.powf(rng.symmetric());
+        let translation = [10.0 * rng.symmetric(), 10.0 * rng.symmetric(), 10.0 * rng.symmetric()];
+        Self { rotation, scale, translation }
+    }
+
+    pub fn apply(&self, p: [f64; 3]) -> [f64; 3] {
+        let r = &self.rotation;
+        let mut out = [0.0; 3];
+        for i in 0..3 {
+            out[i] = self.scale * (r[i][0] * p[0] + r[i][1] * p[1] + r[i][2] * p[2])
+                + self.translation[i];
+        }
+        out
+    }
+}
+
+/// Which family a generated mesh comes from.
+#[derive(Debug, Clone, Copy)]
+pub enum Family {
+    Icosphere,
+    Torus,
+    Grid,
+}
+
+/// Builds one mesh of a family, jittered (the amount keeps every face valid and non-flat),
+/// then moved by a random similarity.
+pub fn build(family: Family, size: usize, seed: u64) -> Mesh {
+    let mut rng = Rng::new(seed);
+    let mut mesh = match family {
+        Family::Icosphere => icosphere(1 + size % 2),
+        Family::Torus => torus(6 + size, 5 + size / 2),
+        Family::Grid => grid(4 + size, 3 + size),
+    };
+    jitter(&mut mesh, 0.15, &mut rng);
+    let motion = Similarity::random(&mut rng);
+    for p in &mut mesh.positions {
+        *p = motion.apply(*p);
+    }
+    mesh
+}
+
+/// A strategy over all three families, small sizes and seeds.
+pub fn any_mesh() -> impl Strategy<Value = Mesh> {
+    (0..3usize, 0..5usize, any::<u64>()).prop_map(|(family, size, seed)| {
+        let family = [Family::Icosphere, Family::Torus, Family::Grid][family];
+        build(family, size, seed)
+    })
+}
+
+/// The closed families only.
+pub fn closed_mesh() -> impl Strategy<Value = Mesh> {
+    (0..2usize, 0..5usize, any::<u64>()).prop_map(|(family, size, seed)| {
+        let family = [Family::Icosphere, Family::Torus][family];
+        build(family, size, seed)
+    })
+}
+
+/// Dense copy of a sparse matrix, for entry-wise comparisons on small meshes.
+pub fn dense(matrix: &nalgebra_sparse::CscMatrix<f64>) -> nalgebra::DMatrix<f64> {
+    nalgebra::DMatrix::from(matrix)
+}
+
+/// Largest absolute entry of a dense matrix (0 for an empty one).
+pub fn max_abs(matrix: &nalgebra::DMatrix<f64>) -> f64 {
+    matrix.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
