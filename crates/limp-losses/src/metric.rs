@@ -1,0 +1,382 @@
+//! The [`Metric`] trait (distances of a decoded point set and their vector–Jacobian product)
+//! and its Euclidean implementations.
+
+use crate::target::{LocalMask, Target, distance};
+use crate::{ErrorForm, LossError};
+use rayon::prelude::*;
+
+/// Which rows (source vertices) of a distance matrix a metric evaluates.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SourceRows {
+    /// Every vertex, in order: the full `n × n` matrix.
+    All,
+    /// These vertices, in this order (each row still has all `n` columns).
+    Subset(Vec<u32>),
+}
+
+impl SourceRows {
+    /// The number of rows for a point set of `num_vertices` points.
+    pub fn len(&self, num_vertices: usize) -> usize {
+        match self {
+            Self::All => num_vertices,
+            Self::Subset(rows) => rows.len(),
+        }
+    }
+
+    /// Whether there are no rows at all.
+    pub fn is_empty(&self, num_vertices: usize) -> bool {
+        self.len(num_vertices) == 0
+    }
+
+    /// The source vertex of row `row`.
+    pub fn source(&self, row: usize) -> usize {
+        match self {
+            Self::All => row,
+            Self::Subset(rows) => rows[row] as usize,
+        }
+    }
+}
+
+/// The sum of the errors of some pairs and how many pairs entered it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PairSum {
+    /// `Σ error(pair)`.
+    pub value: f64,
+    /// The number of pairs summed.
+    pub pairs: usize,
+}
+
+impl std::ops::AddAssign for PairSum {
+    fn add_assign(&mut self, other: Self) {
+        self.value += other.value;
+        self.pairs += other.pairs;
+    }
+}
+
+/// A loss that is a sum over the rows of a distance matrix: given one row of decoded
+/// distances, it returns the row's error sum and writes `∂(error sum)/∂distance` for each
+/// column (zero for the pairs it does not include, the diagonal among them).
+pub trait RowObjective: Sync {
+    /// Evaluates the row of source vertex `source`; `distances` and `distances_bar` have one
+    /// entry per vertex.
+    fn row(&self, source: usize, distances: &[f64], distances_bar: &mut [f64]) -> PairSum;
+}
+
+/// The objective of every term of this crate: `error(T_ab, D_ab)` summed over the pairs
+/// `(a, b)`, `a ≠ b`, of the mask (all pairs without one), where `T` is the target.
+#[derive(Debug, Clone, Copy)]
+pub struct PairObjective<'a> {
+    /// The target matrix `T`.
+    pub target: Target<'a>,
+    /// The pairs that count; `None` for all off-diagonal pairs.
+    pub mask: Option<LocalMask<'a>>,
+    /// The error of one pair.
+    pub form: ErrorForm,
+}
+
+impl RowObjective for PairObjective<'_> {
+    fn row(&self, source: usize, distances: &[f64], distances_bar: &mut [f64]) -> PairSum {
+        let n = distances.len();
+        let mut target_row = vec![0.0; n];
+        self.target.fill_row(source, &mut target_row);
+        let mut included = vec![true; n];
+        if let Some(mask) = &self.mask {
+            let mut scratch = vec![0.0; n];
+            mask.fill_row(source, &mut included, &mut scratch);
+        }
+        included[source] = false;
+        let mut sum = PairSum::default();
+        for b in 0..n {
+            if included[b] {
+                let (error, derivative) = self.form.pair_error(target_row[b], distances[b]);
+                sum.value += error;
+                sum.pairs += 1;
+                distances_bar[b] = derivative;
+            } else {
+                distances_bar[b] = 0.0;
+            }
+        }
+        sum
+    }
+}
+
+/// What [`Metric::forward`] returns: the distances and what is needed to pull a gradient back.
+pub struct MetricForward<'a> {
+    /// Row-major `rows × n` distances; row `r` holds the distances from the source of row `r`
+    /// (see [`SourceRows::source`]) to every vertex.
+    pub distances: Vec<f64>,
+    tape: Box<dyn MetricTape + 'a>,
+}
+
+impl std::fmt::Debug for MetricForward<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MetricForward").field("distances", &self.distances.len()).finish_non_exhaustive()
+    }
+}
+
+impl<'a> MetricForward<'a> {
+    /// Pairs distances with the tape that differentiates them.
+    pub fn new(distances: Vec<f64>, tape: Box<dyn MetricTape + 'a>) -> Self {
+        Self { distances, tape }
+    }
+
+    /// `x̄ = (∂D/∂x)ᵀ D̄`: the gradient with respect to the positions of a scalar whose gradient
+    /// with respect to the distances is `distances_bar` (same layout as `distances`).
+    pub fn vjp(&self, distances_bar: &[f64]) -> Result<Vec<[f64; 3]>, LossError> {
+        assert_eq!(distances_bar.len(), self.distances.len(), "distances_bar must match the distances");
+        self.tape.vjp(distances_bar)
+    }
+}
+
+/// The backward half of a metric evaluation.
+pub trait MetricTape {
+    /// See [`MetricForward::vjp`].
+    fn vjp(&self, distances_bar: &[f64]) -> Result<Vec<[f64; 3]>, LossError>;
+}
+
+/// A distance on the vertices of a decoded shape, differentiable with respect to the positions.
+///
+/// Implementations hold whatever else they need (the faces for a geodesic metric) from their
+/// construction. The methods are object safe, so the terms take `&dyn Metric`.
+pub trait Metric: Send + Sync + std::fmt::Debug {
+    /// A short name for reports and errors.
+    fn name(&self) -> &'static str;
+
+    /// The rows evaluated for one shape of one step. The default is every row; a metric that
+    /// estimates from a random subset of rows draws it from `seed`, so training is reproducible.
+    fn select_rows(&self, num_vertices: usize, seed: u64) -> SourceRows {
+        let _ = (num_vertices, seed);
+        SourceRows::All
+    }
+
+    /// The pairs this metric measures, when it is local; `None` (the default) for all pairs.
+    fn pair_mask(&self) -> Option<&LocalMask<'_>> {
+        None
+    }
+
+    /// The distances of `rows` on the point set `positions`, and their tape.
+    fn forward<'a>(
+        &'a self,
+        positions: &'a [[f64; 3]],
+        rows: &SourceRows,
+    ) -> Result<MetricForward<'a>, LossError>;
+
+    /// The error sum of `objective` over `rows`, and its gradient with respect to `positions`.
+    ///
+    /// The default runs [`Metric::forward`], the objective row by row in parallel, then the VJP;
+    /// metrics with a cheap pairwise form (Euclidean) fuse the three and never store `n²` values.
+    fn value_and_gradient(
+        &self,
+        positions: &[[f64; 3]],
+        rows: &SourceRows,
+        objective: &dyn RowObjective,
+    ) -> Result<(PairSum, Vec<[f64; 3]>), LossError> {
+        let n = positions.len();
+        let forward = self.forward(positions, rows)?;
+        if let Some(index) = forward.distances.iter().position(|d| !d.is_finite()) {
+            return Err(LossError::NonFiniteDistance {
+                metric: self.name(),
+                source_vertex: rows.source(index / n.max(1)),
+                vertex: index % n.max(1),
+            });
+        }
+        let mut distances_bar = vec![0.0; forward.distances.len()];
+        let row_sums: Vec<PairSum> = distances_bar
+            .par_chunks_mut(n.max(1))
+            .zip(forward.distances.par_chunks(n.max(1)))
+            .enumerate()
+            .map(|(row, (bar, distances))| objective.row(rows.source(row), distances, bar))
+            .collect();
+        let mut sum = PairSum::default();
+        for row_sum in row_sums {
+            sum += row_sum;
+        }
+        let gradient = forward.vjp(&distances_bar)?;
+        Ok((sum, gradient))
+    }
+}
+
+/// Checks that every coordinate is finite.
+pub(crate) fn check_positions(positions: &[[f64; 3]]) -> Result<(), LossError> {
+    match positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        Some(vertex) => Err(LossError::NonFinitePosition { vertex }),
+        None => Ok(()),
+    }
+}
+
+/// Euclidean distances `D_{R³}(X)_ab = |x_a − x_b|` between all pairs of points (faces unused).
+///
+/// Its VJP: each pair `(a, b)` adds `D̄_ab·u` to `x̄_a` and `−D̄_ab·u` to `x̄_b`, with the unit
+/// vector `u = (x_a − x_b)/|x_a − x_b|`.
+/// Where two points coincide the distance is not differentiable; the pair then contributes
+/// zero, a valid subgradient of `|·|` at the origin.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EuclideanMetric;
+
+impl Metric for EuclideanMetric {
+    fn name(&self) -> &'static str {
+        "euclidean"
+    }
+
+    fn forward<'a>(
+        &'a self,
+        positions: &'a [[f64; 3]],
+        rows: &SourceRows,
+    ) -> Result<MetricForward<'a>, LossError> {
+        check_positions(positions)?;
+        let n = positions.len();
+        let mut distances = vec![0.0; rows.len(n) * n];
+        distances.par_chunks_mut(n.max(1)).enumerate().for_each(|(row, out)| {
+            let origin = positions[rows.source(row)];
+            for (o, p) in out.iter_mut().zip(positions) {
+                *o = distance(&origin, p);
+            }
+        });
+        let tape = EuclideanTape { positions, rows: rows.clone() };
+        Ok(MetricForward::new(distances, Box::new(tape)))
+    }
+
+    fn value_and_gradient(
+        &self,
+        positions: &[[f64; 3]],
+        rows: &SourceRows,
+        objective: &dyn RowObjective,
+    ) -> Result<(PairSum, Vec<[f64; 3]>), LossError> {
+        check_positions(positions)?;
+        Ok(euclidean_rows(positions, rows, |_, source, distances, bar| {
+            objective.row(source, distances, bar)
+        }))
+    }
+}
+
+struct EuclideanTape<'a> {
+    positions: &'a [[f64; 3]],
+    rows: SourceRows,
+}
+
+impl MetricTape for EuclideanTape<'_> {
+    fn vjp(&self, distances_bar: &[f64]) -> Result<Vec<[f64; 3]>, LossError> {
+        let n = self.positions.len();
+        let rows = &self.rows;
+        let (_, gradient) = euclidean_rows(self.positions, rows, |row, _, _, bar| {
+            bar.copy_from_slice(&distances_bar[row * n..(row + 1) * n]);
+            PairSum::default()
+        });
+        Ok(gradient)
+    }
+}
+
+/// Rows processed by one rayon task of [`euclidean_rows`] at least; the number of tasks is
+/// capped so that their private gradient buffers stay small.
+const MIN_ROWS_PER_TASK: usize = 16;
+const MAX_TASKS: usize = 64;
+
+/// The fused Euclidean pass: for each row, compute the distances, let `row_bar(row, source,
+/// distances, bar)` turn them into `∂/∂distance`, and pull that back to the positions at once. Rows are split into a fixed
+/// number of tasks (it depends on the row count only) and the partial results are added in
+/// task order, so the result does not depend on the thread count or on scheduling.
+fn euclidean_rows<F>(positions: &[[f64; 3]], rows: &SourceRows, row_bar: F) -> (PairSum, Vec<[f64; 3]>)
+where
+    F: Fn(usize, usize, &[f64], &mut [f64]) -> PairSum + Sync,
+{
+    let n = positions.len();
+    let num_rows = rows.len(n);
+    let rows_per_task = MIN_ROWS_PER_TASK.max(num_rows.div_ceil(MAX_TASKS));
+    let num_tasks = num_rows.div_ceil(rows_per_task);
+    let partials: Vec<(PairSum, Vec<[f64; 3]>)> = (0..num_tasks)
+        .into_par_iter()
+        .map(|task| {
+            let mut gradient = vec![[0.0; 3]; n];
+            let mut distances = vec![0.0; n];
+            let mut bar = vec![0.0; n];
+            let mut sum = PairSum::default();
+            for row in task * rows_per_task..((task + 1) * rows_per_task).min(num_rows) {
+                let a = rows.source(row);
+                let origin = positions[a];
+                for (d, p) in distances.iter_mut().zip(positions) {
+                    *d = distance(&origin, p);
+                }
+                sum += row_bar(row, a, &distances, &mut bar);
+                let mut pull = [0.0; 3];
+                for b in 0..n {
+                    if bar[b] == 0.0 || distances[b] == 0.0 {
+                        continue;
+                    }
+                    let scale = bar[b] / distances[b];
+                    let p = positions[b];
+                    let g = [scale * (origin[0] - p[0]), scale * (origin[1] - p[1]), scale * (origin[2] - p[2])];
+                    for c in 0..3 {
+                        pull[c] += g[c];
+                        gradient[b][c] -= g[c];
+                    }
+                }
+                for c in 0..3 {
+                    gradient[a][c] += pull[c];
+                }
+            }
+            (sum, gradient)
+        })
+        .collect();
+    let mut sum = PairSum::default();
+    let mut gradient = vec![[0.0; 3]; n];
+    for (partial_sum, partial_gradient) in partials {
+        sum += partial_sum;
+        for (g, p) in gradient.iter_mut().zip(&partial_gradient) {
+            for c in 0..3 {
+                g[c] += p[c];
+            }
+        }
+    }
+    (sum, gradient)
+}
+
+/// Euclidean distances restricted to the pairs of a [`LocalMask`]: the *local Euclidean*
+/// metric of the interpolation term (paper §3: "local Euclidean distances from each point to
+/// points within a small neighborhood"). The mask comes from the target geodesic distances, so
+/// one metric is built per target.
+#[derive(Debug, Clone, Copy)]
+pub struct LocalEuclideanMetric<'a> {
+    mask: LocalMask<'a>,
+}
+
+impl<'a> LocalEuclideanMetric<'a> {
+    /// The local metric of the pairs whose target geodesic distance is below
+    /// `fraction · max(target)` (10 % by default: [`LocalMask::DEFAULT_FRACTION`]).
+    pub fn new(geodesic_target: Target<'a>, fraction: f64) -> Result<Self, LossError> {
+        Ok(Self { mask: LocalMask::new(geodesic_target, fraction)? })
+    }
+
+    /// The mask of measured pairs.
+    pub fn mask(&self) -> &LocalMask<'a> {
+        &self.mask
+    }
+}
+
+impl Metric for LocalEuclideanMetric<'_> {
+    fn name(&self) -> &'static str {
+        "local-euclidean"
+    }
+
+    fn pair_mask(&self) -> Option<&LocalMask<'_>> {
+        Some(&self.mask)
+    }
+
+    /// All Euclidean distances of `rows`; the pairs outside the mask are present but carry no
+    /// error in any objective built with [`Metric::pair_mask`].
+    fn forward<'b>(
+        &'b self,
+        positions: &'b [[f64; 3]],
+        rows: &SourceRows,
+    ) -> Result<MetricForward<'b>, LossError> {
+        EuclideanMetric.forward(positions, rows)
+    }
+
+    fn value_and_gradient(
+        &self,
+        positions: &[[f64; 3]],
+        rows: &SourceRows,
+        objective: &dyn RowObjective,
+    ) -> Result<(PairSum, Vec<[f64; 3]>), LossError> {
+        EuclideanMetric.value_and_gradient(positions, rows, objective)
+    }
+}

@@ -1,0 +1,226 @@
+//! Every term's gradient against central finite differences (f64) on small meshes, and the
+//! unbiasedness of the sampled-row estimates.
+
+mod common;
+
+use common::*;
+use limp_losses::{
+    DistanceTarget, ErrorForm, EuclideanMetric, LocalEuclideanMetric, Metric, Reduction, ShapeTargets, SourceRows,
+    Target, TermOptions, TermOutput, disent_extrinsic, disent_intrinsic, interpolation_geodesic,
+    interpolation_local_euclidean, metric_preservation, reconstruction,
+};
+
+/// Step and tolerances of every check: h = 1e-5 leaves a truncation error ~h² and a rounding
+/// error ~1e-16/h, both far below 1e-8 for values of order one.
+const STEP: f64 = 1e-5;
+const ABSOLUTE: f64 = 1e-8;
+const RELATIVE: f64 = 1e-5;
+
+/// Three data shapes on shared connectivity and their matrices; the "geodesic" targets are a
+/// stand-in (Euclidean matrices of other shapes) until a geodesic metric is used.
+struct Fixture {
+    first: Vec<[f64; 3]>,
+    second: Vec<[f64; 3]>,
+    first_geodesic: Vec<f64>,
+    second_geodesic: Vec<f64>,
+    decoded: Vec<[f64; 3]>,
+}
+
+impl Fixture {
+    fn new(mesh: &Mesh, seed: u64) -> Self {
+        let first = mesh.positions.clone();
+        let second = jittered(&first, 0.15, seed + 1);
+        let first_geodesic = euclidean_matrix(&jittered(&first, 0.05, seed + 2));
+        let second_geodesic = euclidean_matrix(&jittered(&second, 0.05, seed + 3));
+        let decoded = jittered(&first, 0.1, seed + 4);
+        Self { first, second, first_geodesic, second_geodesic, decoded }
+    }
+
+    fn targets(&self) -> (ShapeTargets<'_>, ShapeTargets<'_>) {
+        let n = self.first.len();
+        (
+            ShapeTargets {
+                euclidean: DistanceTarget::euclidean(&self.first),
+                geodesic: DistanceTarget::dense(&self.first_geodesic, n).unwrap(),
+            },
+            ShapeTargets {
+                euclidean: DistanceTarget::euclidean(&self.second),
+                geodesic: DistanceTarget::dense(&self.second_geodesic, n).unwrap(),
+            },
+        )
+    }
+}
+
+fn meshes() -> Vec<(&'static str, Mesh)> {
+    vec![("icosphere", icosphere(1)), ("torus", torus(8, 6, 1.0, 0.4)), ("bumpy sphere", bumpy_sphere(1, 0.3, 5))]
+}
+
+/// Small meshes have few pairs within 10 % of the diameter; a wider neighborhood keeps the
+/// local terms non-trivial.
+fn options() -> TermOptions {
+    TermOptions { local_fraction: 0.4, ..TermOptions::default() }
+}
+
+fn check(label: &str, decoded: &[[f64; 3]], term: impl Fn(&[[f64; 3]]) -> TermOutput) {
+    let output = term(decoded);
+    assert!(output.value > 0.0, "{label}: the decoded shape should not match its target");
+    assert_gradient_matches(label, decoded, &output.gradient, |p| term(p).value, STEP, ABSOLUTE, RELATIVE);
+}
+
+#[test]
+fn reconstruction_gradient_matches_finite_differences() {
+    for (name, mesh) in meshes() {
+        let fixture = Fixture::new(&mesh, 10);
+        let (first, _) = fixture.targets();
+        for form in [ErrorForm::relative(), ErrorForm::Absolute, ErrorForm::AbsoluteSquaredDistances] {
+            for reduction in [Reduction::Mean, Reduction::Sum] {
+                let options =
+                    TermOptions { reconstruction_error: form, pair_reduction: reduction, ..options() };
+                check(&format!("reconstruction {form:?} {reduction:?} on {name}"), &fixture.decoded, |p| {
+                    ok(reconstruction(p, &first, &options))
+                });
+            }
+        }
+    }
+}
+
+#[test]
+fn interpolation_gradients_match_finite_differences() {
+    for (name, mesh) in meshes() {
+        let fixture = Fixture::new(&mesh, 20);
+        let (first, second) = fixture.targets();
+        let options = options();
+        for alpha in [0.0, 0.3, 1.0] {
+            check(&format!("interpolation-geodesic (Euclidean stand-in) α={alpha} on {name}"), &fixture.decoded, |p| {
+                ok(interpolation_geodesic(&EuclideanMetric, p, &first, &second, alpha, &options, 0))
+            });
+            let local = ok(interpolation_local_euclidean(&fixture.decoded, &first, &second, alpha, &options));
+            assert!(local.pairs > 0 && local.pairs < mesh.positions.len() * (mesh.positions.len() - 1));
+            check(&format!("interpolation-local-euclidean α={alpha} on {name}"), &fixture.decoded, |p| {
+                ok(interpolation_local_euclidean(p, &first, &second, alpha, &options))
+            });
+        }
+    }
+}
+
+#[test]
+fn disentanglement_gradients_match_finite_differences() {
+    for (name, mesh) in meshes() {
+        let fixture = Fixture::new(&mesh, 30);
+        let (first, _) = fixture.targets();
+        let options = options();
+        check(&format!("disent-intrinsic on {name}"), &fixture.decoded, |p| ok(disent_intrinsic(p, &first, &options)));
+        check(&format!("disent-extrinsic (Euclidean stand-in) on {name}"), &fixture.decoded, |p| {
+            ok(disent_extrinsic(&EuclideanMetric, p, &first, &options, 0))
+        });
+    }
+}
+
+#[test]
+fn default_path_and_row_subsets_match_finite_differences() {
+    let mesh = bumpy_sphere(1, 0.25, 9);
+    let fixture = Fixture::new(&mesh, 40);
+    let (first, second) = fixture.targets();
+    let geodesic = Target::interpolated(first.geodesic, second.geodesic, 0.6).unwrap();
+    let euclidean = Target::interpolated(first.euclidean, second.euclidean, 0.6).unwrap();
+    let subset = SourceRows::Subset(vec![3, 17, 29, 40]);
+    for rows in [SourceRows::All, subset] {
+        let plain = FixedRows { inner: EuclideanMetric, rows: rows.clone() };
+        let local = FixedRows { inner: LocalEuclideanMetric::new(geodesic, 0.4).unwrap(), rows: rows.clone() };
+        for reduction in [Reduction::Mean, Reduction::Sum] {
+            for (label, metric, target) in
+                [("euclidean", &plain as &dyn Metric, &geodesic), ("local-euclidean", &local as &dyn Metric, &euclidean)]
+            {
+                check(&format!("{label} rows {rows:?} {reduction:?}"), &fixture.decoded, |p| {
+                    ok(metric_preservation(metric, p, target, ErrorForm::relative(), reduction, 0))
+                });
+            }
+        }
+    }
+}
+
+#[test]
+fn fused_and_default_paths_agree() {
+    let mesh = torus(7, 5, 1.0, 0.35);
+    let fixture = Fixture::new(&mesh, 50);
+    let (first, _) = fixture.targets();
+    let target = Target::Single(first.geodesic);
+    let fused = ok(metric_preservation(&EuclideanMetric, &fixture.decoded, &target, ErrorForm::Absolute, Reduction::Mean, 0));
+    let unfused_metric = FixedRows { inner: EuclideanMetric, rows: SourceRows::All };
+    let unfused =
+        ok(metric_preservation(&unfused_metric, &fixture.decoded, &target, ErrorForm::Absolute, Reduction::Mean, 0));
+    assert!((fused.value - unfused.value).abs() <= 1e-14 * fused.value);
+    for (a, b) in fused.gradient.iter().zip(&unfused.gradient) {
+        for c in 0..3 {
+            assert!((a[c] - b[c]).abs() <= 1e-14 * (1.0 + a[c].abs()));
+        }
+    }
+    assert_eq!(fused.pairs, unfused.pairs);
+}
+
+/// Averaging the one-row estimates over every row gives the all-rows value and gradient
+/// exactly (up to rounding): that is unbiasedness for a uniform choice of rows.
+#[test]
+fn row_estimates_average_to_the_full_term() {
+    let mesh = icosphere(1);
+    let fixture = Fixture::new(&mesh, 60);
+    let (first, second) = fixture.targets();
+    let n = mesh.positions.len();
+    let geodesic = Target::interpolated(first.geodesic, second.geodesic, 0.4).unwrap();
+    let euclidean = Target::interpolated(first.euclidean, second.euclidean, 0.4).unwrap();
+    let local = LocalEuclideanMetric::new(geodesic, 0.4).unwrap();
+    for (label, inner, target) in
+        [("all pairs", &EuclideanMetric as &dyn Metric, &geodesic), ("local mask", &local as &dyn Metric, &euclidean)]
+    {
+        for reduction in [Reduction::Mean, Reduction::Sum] {
+            let full = ok(metric_preservation(inner, &fixture.decoded, target, ErrorForm::relative(), reduction, 0));
+            let mut value = 0.0;
+            let mut gradient = vec![[0.0; 3]; n];
+            for row in 0..n as u32 {
+                let metric = Borrowed { inner, rows: SourceRows::Subset(vec![row]) };
+                let estimate =
+                    ok(metric_preservation(&metric, &fixture.decoded, target, ErrorForm::relative(), reduction, 0));
+                assert_eq!(estimate.rows, 1);
+                value += estimate.value / n as f64;
+                for (g, e) in gradient.iter_mut().zip(&estimate.gradient) {
+                    for c in 0..3 {
+                        g[c] += e[c] / n as f64;
+                    }
+                }
+            }
+            assert!((value - full.value).abs() <= 1e-12 * full.value, "{label} {reduction:?}: {value} vs {}", full.value);
+            let scale = max_abs(&full.gradient);
+            for (g, f) in gradient.iter().zip(&full.gradient) {
+                for c in 0..3 {
+                    assert!((g[c] - f[c]).abs() <= 1e-12 * scale, "{label} {reduction:?}: gradient");
+                }
+            }
+        }
+    }
+}
+
+/// [`FixedRows`] over a borrowed metric.
+#[derive(Debug)]
+struct Borrowed<'m> {
+    inner: &'m dyn Metric,
+    rows: SourceRows,
+}
+
+impl Metric for Borrowed<'_> {
+    fn name(&self) -> &'static str {
+        "borrowed"
+    }
+    fn select_rows(&self, _: usize, _: u64) -> SourceRows {
+        self.rows.clone()
+    }
+    fn pair_mask(&self) -> Option<&limp_losses::LocalMask<'_>> {
+        self.inner.pair_mask()
+    }
+    fn forward<'a>(
+        &'a self,
+        positions: &'a [[f64; 3]],
+        rows: &SourceRows,
+    ) -> Result<limp_losses::MetricForward<'a>, limp_losses::LossError> {
+        self.inner.forward(positions, rows)
+    }
+}
