@@ -293,3 +293,43 @@ pub fn read_checkpoint(path: &Path) -> Result<CheckpointContents, CheckpointErro
     let adam = Adam { config: adam_config, steps: adam_steps, moments };
     Ok(CheckpointContents { config, adam, step, mode, rng, tensors })
 }
+
+struct CollectGradients<'a, D: Storage<f32>> {
+    gradients: &'a Gradients<f32, D>,
+    tensors: Vec<NamedTensor>,
+}
+
+impl<D: Device<f32>> TensorVisitor<f32, D> for CollectGradients<'_, D> {
+    type Viewer = (ViewTensorRef, ViewTensorName);
+    type Err = std::convert::Infallible;
+    type E2 = f32;
+    type D2 = D;
+
+    fn visit<S: Shape>(
+        &mut self,
+        options: TensorOptions<S, f32, D>,
+        (tensor, name): (&Tensor<S, f32, D>, String),
+    ) -> Result<Option<Tensor<S, f32, D>>, Self::Err> {
+        let length = tensor.shape().num_elements();
+        if options.do_gradient_update && length > 0 {
+            let mut values = vec![0.0; length];
+            self.gradients.get(tensor).copy_into(&mut values);
+            self.tensors.push(NamedTensor { name, shape: tensor.shape().concrete().into(), values });
+        }
+        Ok(None)
+    }
+}
+
+/// The gradients of every trainable, non-empty tensor of `model` (each must have one in
+/// `gradients`), in visiting order; e.g. for gradient norms in a training log.
+pub fn collect_gradients<M: TensorCollection<f32, D>, D: Device<f32>>(
+    model: &M,
+    gradients: &Gradients<f32, D>,
+) -> Vec<NamedTensor> {
+    let mut visitor = CollectGradients { gradients, tensors: Vec::new() };
+    let result = M::iter_tensors(&mut RecursiveWalker { m: (model, String::new()), f: &mut visitor });
+    if let Err(never) = result {
+        match never {}
+    }
+    visitor.tensors
+}
