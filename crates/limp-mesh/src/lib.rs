@@ -62,7 +62,7 @@ mod validate;
 
 pub use error::{Location, MeshError};
 pub use io::{
-    MeshFormat, PlyEncoding, read_mesh, read_mesh_from_bytes, read_mesh_from_reader,
+    ColoredMesh, MeshFormat, PlyEncoding, read_mesh, read_mesh_from_bytes, read_mesh_from_reader,
     read_ply_with_colors, read_ply_with_colors_from_bytes, write_mesh, write_mesh_to_writer,
     write_ply, write_ply_to_writer, write_ply_with_colors,
 };

@@ -347,19 +347,19 @@ fn check_manifold_vertices(
         }
     }
     let mut first_root: Vec<u32> = vec![u32::MAX; num_vertices];
-    let mut fans: Vec<u32> = vec![0; num_vertices];
+    let mut offender = None;
     for (corner, &vertex) in faces.iter().flatten().enumerate() {
         let root = corners.find(corner) as u32;
         let vertex = vertex as usize;
         if first_root[vertex] == u32::MAX {
             first_root[vertex] = root;
-            fans[vertex] = 1;
         } else if first_root[vertex] != root {
-            fans[vertex] += 1;
+            offender = Some(vertex);
+            break;
         }
     }
-    // `fans` counts corners in other sets than the first; count distinct sets for the message.
-    if let Some(vertex) = fans.iter().position(|&count| count > 1) {
+    if let Some(vertex) = offender {
+        // Count the fans for the message.
         let mut roots: Vec<usize> = faces
             .iter()
             .flatten()
@@ -486,4 +486,214 @@ pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 
 pub(crate) fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SQUARE: [[f64; 3]; 4] =
+        [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+
+    #[test]
+    fn empty_mesh_is_an_error() {
+        // Nothing downstream can work on a mesh without faces.
+        assert!(matches!(TriMesh::default().validate(), Err(MeshError::EmptyMesh { .. })));
+        let no_faces = TriMesh::new(SQUARE.to_vec(), vec![]);
+        assert!(matches!(no_faces.validate(), Err(MeshError::EmptyMesh { vertices: 4, faces: 0 })));
+    }
+
+    #[test]
+    fn index_out_of_range_is_an_error() {
+        // Face 1 names vertex 4 of a four-vertex mesh.
+        let mesh = TriMesh::new(SQUARE.to_vec(), vec![[0, 1, 2], [0, 2, 4]]);
+        let error = mesh.validate().unwrap_err();
+        assert!(
+            matches!(
+                error,
+                MeshError::IndexOutOfRange { face: 1, corner: 2, index: 4, vertices: 4 }
+            ),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn non_finite_coordinate_is_an_error() {
+        // A NaN poisons every length and area it touches.
+        let mut positions = SQUARE.to_vec();
+        positions[3][1] = f64::NAN;
+        let error = TriMesh::new(positions, vec![[0, 1, 2], [0, 2, 3]]).validate().unwrap_err();
+        assert!(
+            matches!(error, MeshError::NonFiniteCoordinate { vertex: 3, axis: 'y', .. }),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn repeated_vertex_is_an_error_or_dropped() {
+        // Face 1 uses vertex 2 twice: it is an edge, not a triangle.
+        let mesh = TriMesh::new(SQUARE.to_vec(), vec![[0, 1, 2], [2, 3, 2], [0, 2, 3]]);
+        let error = mesh.validate().unwrap_err();
+        assert!(matches!(error, MeshError::RepeatedVertex { face: 1, vertex: 2, .. }), "{error}");
+        let options = ValidationOptions { repeated_vertices: Policy::Repair, ..Default::default() };
+        let repaired = mesh.repair(&options).unwrap();
+        assert_eq!(repaired.mesh.faces, vec![[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(repaired.face_origins, vec![0, 2]);
+    }
+
+    #[test]
+    fn zero_area_face_is_an_error_or_dropped() {
+        // Vertex 4 lies on the segment from 0 to 1, so face [0, 4, 1] is flat.
+        let mut positions = SQUARE.to_vec();
+        positions.push([0.5, 0.0, 0.0]);
+        let mesh = TriMesh::new(positions, vec![[0, 4, 1], [0, 1, 2], [0, 2, 3]]);
+        let error = mesh.validate().unwrap_err();
+        assert!(
+            matches!(error, MeshError::ZeroAreaFace { face: 0, vertices: [0, 4, 1], .. }),
+            "{error}"
+        );
+        let options = ValidationOptions {
+            zero_area_faces: Policy::Repair,
+            unreferenced_vertices: Policy::Repair,
+            ..Default::default()
+        };
+        let repaired = mesh.repair(&options).unwrap();
+        assert_eq!(repaired.mesh.num_faces(), 2);
+        assert_eq!(repaired.vertex_map[4], None, "vertex 4 is then unused and dropped");
+        // Allowed, the flat face keeps vertex 4 in use and the mesh passes.
+        let allow = ValidationOptions { zero_area_faces: Policy::Allow, ..Default::default() };
+        assert!(mesh.validate_with(&allow).is_ok());
+    }
+
+    #[test]
+    fn non_manifold_edge_is_an_error() {
+        // Three triangles hinge on edge 0-1 like pages of a book.
+        let positions = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        let mesh = TriMesh::new(positions, vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]]);
+        let error = mesh.validate().unwrap_err();
+        assert!(
+            matches!(
+                error,
+                MeshError::NonManifoldEdge { edge: [0, 1], count: 3, faces: [0, 1, 2] }
+            ),
+            "{error}"
+        );
+        let allow = ValidationOptions {
+            non_manifold_edges: Policy::Allow,
+            non_manifold_vertices: Policy::Allow,
+            orientation: Policy::Allow,
+            ..Default::default()
+        };
+        assert!(mesh.validate_with(&allow).is_ok());
+    }
+
+    #[test]
+    fn non_manifold_vertex_is_an_error() {
+        // Two triangles touch only at vertex 0 (a bow tie).
+        let positions = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [-1.0, -1.0, 0.0],
+        ];
+        let mesh = TriMesh::new(positions, vec![[0, 1, 2], [0, 3, 4]]);
+        let error = mesh.validate().unwrap_err();
+        assert!(matches!(error, MeshError::NonManifoldVertex { vertex: 0, fans: 2 }), "{error}");
+    }
+
+    #[test]
+    fn inconsistent_orientation_is_an_error_or_flipped() {
+        // Both faces run along edge 0 → 2, so one of them faces the other way.
+        let mesh = TriMesh::new(SQUARE.to_vec(), vec![[0, 1, 2], [2, 0, 3]]);
+        let error = mesh.validate().unwrap_err();
+        assert!(
+            matches!(error, MeshError::InconsistentOrientation { edge: [2, 0], faces: [0, 1] }),
+            "{error}"
+        );
+        let options = ValidationOptions { orientation: Policy::Repair, ..Default::default() };
+        let repaired = mesh.repair(&options).unwrap();
+        assert_eq!(repaired.mesh.faces, vec![[0, 1, 2], [2, 3, 0]]);
+        assert_eq!(repaired.flipped_faces, vec![1]);
+        assert!(repaired.mesh.validate().is_ok());
+    }
+
+    #[test]
+    fn closed_surfaces_are_turned_outwards() {
+        // An inside-out tetrahedron is consistent, but repair makes its volume positive.
+        let mut mesh = crate::generators::tetrahedron();
+        for face in &mut mesh.faces {
+            face.swap(1, 2);
+        }
+        let repaired = mesh.repair(&ValidationOptions::repair_all()).unwrap();
+        assert_eq!(repaired.mesh, crate::generators::tetrahedron());
+        assert_eq!(repaired.flipped_faces, vec![0, 1, 2, 3]);
+    }
+
+    #[test]
+    fn a_mobius_strip_cannot_be_oriented() {
+        // Six quads around a loop with a half twist: no consistent orientation exists.
+        let segments = 6;
+        let mut positions = Vec::new();
+        for i in 0..segments {
+            let angle = std::f64::consts::TAU * f64::from(i) / f64::from(segments);
+            for side in [-0.3, 0.3] {
+                let radius = 1.0 + side * (angle / 2.0).cos();
+                positions.push([
+                    radius * angle.cos(),
+                    radius * angle.sin(),
+                    side * (angle / 2.0).sin(),
+                ]);
+            }
+        }
+        let mut faces = Vec::new();
+        for i in 0..segments {
+            let (bottom, top) = (2 * i, 2 * i + 1);
+            // Past the last segment the strip comes back to the first one upside down.
+            let (next_bottom, next_top) =
+                if i + 1 == segments { (1, 0) } else { (2 * i + 2, 2 * i + 3) };
+            faces.push([bottom, next_bottom, next_top]);
+            faces.push([bottom, next_top, top]);
+        }
+        let mesh = TriMesh::new(positions, faces);
+        assert!(matches!(mesh.validate(), Err(MeshError::InconsistentOrientation { .. })));
+        let error = mesh.repair(&ValidationOptions::repair_all()).unwrap_err();
+        assert!(matches!(error, MeshError::NonOrientable { .. }), "{error}");
+    }
+
+    #[test]
+    fn unreferenced_vertex_is_an_error_or_dropped_with_an_index_map() {
+        // Vertex 1 is used by no face.
+        let positions = vec![[0.0, 0.0, 0.0], [7.0, 7.0, 7.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let mesh = TriMesh::new(positions, vec![[0, 2, 3]]);
+        let error = mesh.validate().unwrap_err();
+        assert!(matches!(error, MeshError::UnreferencedVertex { vertex: 1, count: 1 }), "{error}");
+        let options =
+            ValidationOptions { unreferenced_vertices: Policy::Repair, ..Default::default() };
+        let repaired = mesh.repair(&options).unwrap();
+        assert_eq!(repaired.vertex_map, vec![Some(0), None, Some(1), Some(2)]);
+        assert_eq!(repaired.mesh.faces, vec![[0, 1, 2]]);
+        assert_eq!(repaired.mesh.positions[1], [1.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn repairs_that_leave_nothing_are_an_error() {
+        // The only face is flat; dropping it leaves an empty mesh.
+        let mesh = TriMesh::new(vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]], vec![[0, 1, 2]]);
+        let error = mesh.repair(&ValidationOptions::repair_all()).unwrap_err();
+        assert!(matches!(error, MeshError::EmptyMesh { faces: 0, .. }), "{error}");
+    }
+
+    #[test]
+    fn errors_from_files_name_the_file() {
+        let error = TriMesh::default().validate().unwrap_err().in_file("shapes/cat.ply");
+        assert!(error.to_string().starts_with("shapes/cat.ply: empty mesh"), "{error}");
+        assert!(matches!(error.inner(), MeshError::EmptyMesh { .. }));
+    }
 }

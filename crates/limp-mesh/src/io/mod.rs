@@ -30,6 +30,15 @@ use crate::{MeshError, TriMesh};
 
 pub use ply::PlyEncoding;
 
+/// A mesh with optional per-vertex colors, as read by [`read_ply_with_colors`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ColoredMesh {
+    /// The mesh.
+    pub mesh: TriMesh,
+    /// One color per vertex, when the file has them.
+    pub colors: Option<Vec<[u8; 3]>>,
+}
+
 /// A mesh file format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[non_exhaustive]
@@ -94,7 +103,7 @@ pub fn read_mesh_from_reader(
 pub fn read_mesh_from_bytes(bytes: &[u8], format: MeshFormat) -> Result<TriMesh, MeshError> {
     match format {
         MeshFormat::Obj => obj::read(bytes),
-        MeshFormat::Ply => ply::read(bytes).map(|(mesh, _)| mesh),
+        MeshFormat::Ply => ply::read(bytes).map(|colored| colored.mesh),
         MeshFormat::Off => off::read(bytes),
     }
 }
@@ -102,9 +111,7 @@ pub fn read_mesh_from_bytes(bytes: &[u8], format: MeshFormat) -> Result<TriMesh,
 /// Reads a PLY file together with its per-vertex colors, when it has `red`, `green` and
 /// `blue` vertex properties (any scalar type; integer values are clamped to `0..=255`,
 /// floating-point ones are taken in `[0, 1]` and scaled).
-pub fn read_ply_with_colors(
-    path: impl AsRef<Path>,
-) -> Result<(TriMesh, Option<Vec<[u8; 3]>>), MeshError> {
+pub fn read_ply_with_colors(path: impl AsRef<Path>) -> Result<ColoredMesh, MeshError> {
     let path = path.as_ref();
     let bytes = std::fs::read(path)
         .map_err(|source| MeshError::Io { file: Some(path.to_path_buf()), source })?;
@@ -112,9 +119,7 @@ pub fn read_ply_with_colors(
 }
 
 /// Reads a PLY with its per-vertex colors from bytes in memory (see [`read_ply_with_colors`]).
-pub fn read_ply_with_colors_from_bytes(
-    bytes: &[u8],
-) -> Result<(TriMesh, Option<Vec<[u8; 3]>>), MeshError> {
+pub fn read_ply_with_colors_from_bytes(bytes: &[u8]) -> Result<ColoredMesh, MeshError> {
     ply::read(bytes)
 }
 

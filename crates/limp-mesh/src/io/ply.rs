@@ -10,7 +10,7 @@ use std::io::{BufWriter, Write};
 
 use super::obj::push_fan;
 use super::text::{Lines, push_f64, quote, tokens};
-use super::{MeshFormat, check_writable, io_error, parse_error};
+use super::{ColoredMesh, MeshFormat, check_writable, io_error, parse_error};
 use crate::{Location, MeshError, TriMesh};
 
 /// How a PLY body is encoded.
@@ -397,7 +397,7 @@ enum VertexSlot {
     Unused,
 }
 
-pub(super) fn read(bytes: &[u8]) -> Result<(TriMesh, Option<Vec<[u8; 3]>>), MeshError> {
+pub(super) fn read(bytes: &[u8]) -> Result<ColoredMesh, MeshError> {
     let header = parse_header(bytes)?;
     let body_bytes = &bytes[header.body_offset..];
     match header.encoding {
@@ -416,10 +416,7 @@ pub(super) fn read(bytes: &[u8]) -> Result<(TriMesh, Option<Vec<[u8; 3]>>), Mesh
     }
 }
 
-fn read_body(
-    header: &Header,
-    body: &mut impl Body,
-) -> Result<(TriMesh, Option<Vec<[u8; 3]>>), MeshError> {
+fn read_body(header: &Header, body: &mut impl Body) -> Result<ColoredMesh, MeshError> {
     let vertex_element = header.elements.iter().find(|element| element.name == "vertex");
     let num_vertices = vertex_element.map_or(0, |element| element.count);
     if num_vertices > u32::MAX as usize {
@@ -433,10 +430,6 @@ fn read_body(
 
     for element in &header.elements {
         let name = element.name.as_str();
-        if element.properties.is_empty() {
-            // Instances without properties take no bytes: nothing to read, however many.
-            continue;
-        }
         match element.name.as_str() {
             "vertex" => {
                 let mut slots = vec![VertexSlot::Unused; element.properties.len()];
@@ -572,6 +565,10 @@ fn read_body(
                 }
             }
             _ => {
+                if element.properties.is_empty() {
+                    // Instances without properties take no bytes: nothing to read, however many.
+                    continue;
+                }
                 for index in 0..element.count {
                     for property in &element.properties {
                         match property.kind {
@@ -592,7 +589,7 @@ fn read_body(
         }
     }
     let colors = vertex_has_colors.then_some(colors);
-    Ok((TriMesh::new(positions, faces), colors))
+    Ok(ColoredMesh { mesh: TriMesh::new(positions, faces), colors })
 }
 
 fn find_scalar(element: &Element, names: &[&[u8]]) -> Option<usize> {
@@ -721,7 +718,7 @@ mod tests {
     fn reads_ascii_with_extra_properties_lists_and_elements() {
         let mut file = triangle_header("ascii", "float", "uchar int");
         file.extend_from_slice(b"0 0 0 0\n1 0 0 1 7.5\n0 1 0 0\n9 3 0 1 2\n0 1\n");
-        let (mesh, colors) = read(&file).unwrap();
+        let ColoredMesh { mesh, colors } = read(&file).unwrap();
         assert_eq!(mesh.positions, vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
         assert_eq!(mesh.faces, vec![[0, 1, 2]]);
         assert!(colors.is_none());
@@ -742,7 +739,7 @@ mod tests {
             file.extend_from_slice(&index.to_be_bytes());
         }
         file.extend_from_slice(&[0; 8]);
-        let (mesh, _) = read(&file).unwrap();
+        let mesh = read(&file).unwrap().mesh;
         assert_eq!(mesh.positions[2], [0.0, -3.0, 0.0]);
         assert_eq!(mesh.faces, vec![[2, 1, 0]]);
     }
