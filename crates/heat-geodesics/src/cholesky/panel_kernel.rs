@@ -1,0 +1,179 @@
+//! Row-major panel solve over a simplicial Cholesky factor: the right-hand sides of a panel
+//! are stored side by side (`[f64; LANES]` per unknown), so each nonzero of L costs one
+//! contiguous SIMD update across the panel instead of `LANES` scattered scalar updates.
+//!
+//! The kernel is compiled three times: for AVX-512 + FMA, AVX2 + FMA, and the baseline target;
+//! the best one the CPU supports is picked at run time (the default x86-64 target has no AVX,
+//! and `mul_add` without FMA hardware is a slow library call).
+
+use std::cell::RefCell;
+
+/// A simplicial factor `P A Pᵀ = L Lᵀ` as plain slices.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PanelFactor<'a> {
+    /// Column offsets of L (`n + 1`).
+    pub col_offsets: &'a [usize],
+    /// Row indices of L by column, the diagonal first in each column.
+    pub row_indices: &'a [usize],
+    /// Values of L, aligned with `row_indices`.
+    pub values: &'a [f64],
+    /// `1 / L_jj`.
+    pub inverse_diagonal: &'a [f64],
+    /// `forward[new] = old`.
+    pub forward: &'a [usize],
+}
+
+thread_local! {
+    /// Permuted panel of the current thread, reused across calls to avoid page faults.
+    static PANEL: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
+}
+
+/// `X ← A⁻¹ X` for the row-major `n × width` block `X` (unpermuted rows).
+pub(crate) fn solve_block(factor: &PanelFactor<'_>, block: &mut [f64], width: usize) {
+    let n = factor.forward.len();
+    assert_eq!(block.len(), n * width);
+    if n == 0 || width == 0 {
+        return;
+    }
+    PANEL.with(|panel| {
+        let mut panel = panel.borrow_mut();
+        let mut first = 0;
+        while first < width {
+            let remaining = width - first;
+            // The widest panel that is not mostly padding.
+            let lanes = match remaining {
+                32.. => 32,
+                16.. => 16,
+                8.. => 8,
+                4.. => 4,
+                _ => 1,
+            };
+            let used = lanes.min(remaining);
+            panel.clear();
+            panel.resize(n * lanes, 0.0);
+            gather(factor.forward, block, width, first, used, lanes, &mut panel);
+            match lanes {
+                32 => solve_panel::<32>(factor, panel.as_chunks_mut::<32>().0),
+                16 => solve_panel::<16>(factor, panel.as_chunks_mut::<16>().0),
+                8 => solve_panel::<8>(factor, panel.as_chunks_mut::<8>().0),
+                4 => solve_panel::<4>(factor, panel.as_chunks_mut::<4>().0),
+                _ => solve_panel::<1>(factor, panel.as_chunks_mut::<1>().0),
+            }
+            scatter(factor.forward, &panel, lanes, first, used, width, block);
+            first += used;
+        }
+    });
+}
+
+/// `panel[new][c] = block[forward[new]][first + c]`, padding lanes past `used` with zeros.
+fn gather(
+    forward: &[usize],
+    block: &[f64],
+    width: usize,
+    first: usize,
+    used: usize,
+    lanes: usize,
+    panel: &mut [f64],
+) {
+    for (new, &old) in forward.iter().enumerate() {
+        let source = &block[old * width + first..old * width + first + used];
+        panel[new * lanes..new * lanes + used].copy_from_slice(source);
+    }
+}
+
+/// Inverse of [`gather`] on the used lanes.
+fn scatter(
+    forward: &[usize],
+    panel: &[f64],
+    lanes: usize,
+    first: usize,
+    used: usize,
+    width: usize,
+    block: &mut [f64],
+) {
+    for (new, &old) in forward.iter().enumerate() {
+        block[old * width + first..old * width + first + used]
+            .copy_from_slice(&panel[new * lanes..new * lanes + used]);
+    }
+}
+
+fn solve_panel<const LANES: usize>(factor: &PanelFactor<'_>, x: &mut [[f64; LANES]]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports the features this function is compiled for.
+            unsafe { solve_panel_avx512::<LANES>(factor, x) };
+            return;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports the features this function is compiled for.
+            unsafe { solve_panel_avx2::<LANES>(factor, x) };
+            return;
+        }
+    }
+    substitute::<LANES, false>(factor, x);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn solve_panel_avx512<const LANES: usize>(factor: &PanelFactor<'_>, x: &mut [[f64; LANES]]) {
+    substitute::<LANES, true>(factor, x);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn solve_panel_avx2<const LANES: usize>(factor: &PanelFactor<'_>, x: &mut [[f64; LANES]]) {
+    substitute::<LANES, true>(factor, x);
+}
+
+/// `x − l·y`, fused where the caller is compiled with FMA.
+#[inline(always)]
+fn subtract_product<const FUSED: bool>(x: f64, l: f64, y: f64) -> f64 {
+    if FUSED { (-l).mul_add(y, x) } else { x - l * y }
+}
+
+/// Forward then backward substitution, `x ← L⁻ᵀ L⁻¹ x`, on a permuted panel.
+#[inline(always)]
+fn substitute<const LANES: usize, const FUSED: bool>(
+    factor: &PanelFactor<'_>,
+    x: &mut [[f64; LANES]],
+) {
+    let n = x.len();
+    let col_offsets = factor.col_offsets;
+    let row_indices = factor.row_indices;
+    let values = factor.values;
+    let inverse_diagonal = factor.inverse_diagonal;
+    // === Forward: L y = b, column by column (L is stored by columns).
+    for j in 0..n {
+        let mut xj = x[j];
+        for c in 0..LANES {
+            xj[c] *= inverse_diagonal[j];
+        }
+        x[j] = xj;
+        for k in col_offsets[j] + 1..col_offsets[j + 1] {
+            let (i, l) = (row_indices[k], values[k]);
+            let xi = &mut x[i];
+            for c in 0..LANES {
+                xi[c] = subtract_product::<FUSED>(xi[c], l, xj[c]);
+            }
+        }
+    }
+    // === Backward: Lᵀ x = y, each unknown a dot product over one column of L.
+    for j in (0..n).rev() {
+        let mut accumulator = x[j];
+        for k in col_offsets[j] + 1..col_offsets[j + 1] {
+            let (i, l) = (row_indices[k], values[k]);
+            let xi = x[i];
+            for c in 0..LANES {
+                accumulator[c] = subtract_product::<FUSED>(accumulator[c], l, xi[c]);
+            }
+        }
+        for c in 0..LANES {
+            accumulator[c] *= inverse_diagonal[j];
+        }
+        x[j] = accumulator;
+    }
+}

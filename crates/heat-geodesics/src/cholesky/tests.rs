@@ -1,0 +1,147 @@
+//! Tests of the Cholesky backends on SPD matrices assembled in `test_matrices`.
+
+use super::test_matrices::{TestMatrix, grid_laplacian, unit_random};
+use super::*;
+use proptest::prelude::*;
+
+fn random_block(n: usize, width: usize, seed: u64) -> Vec<f64> {
+    let mut state = seed;
+    (0..n * width).map(|_| unit_random(&mut state) - 0.5).collect()
+}
+
+/// ‖A x − b‖ / ‖b‖ over the whole block.
+fn relative_residual(matrix: &TestMatrix, x: &[f64], b: &[f64], width: usize) -> f64 {
+    let ax = matrix.multiply(x, width);
+    let error: f64 = ax.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum();
+    let norm: f64 = b.iter().map(|q| q * q).sum();
+    (error / norm).sqrt()
+}
+
+fn solve_with(backend: CholeskyBackend, matrix: &TestMatrix, b: &[f64], width: usize) -> Vec<f64> {
+    let mut factorization = backend.analyze(matrix.pattern()).unwrap();
+    factorization.refactor(&matrix.values).unwrap();
+    let mut x = b.to_vec();
+    factorization.solve_in_place(&mut x, width);
+    x
+}
+
+#[test]
+fn both_backends_solve_every_panel_width() {
+    // Widths cover each kernel lane count, padded remainders, and several panels.
+    let matrix = grid_laplacian(13, 17, 1e-3, 7);
+    for width in [1, 2, 3, 4, 7, 8, 15, 16, 31, 32, 33, 70] {
+        let b = random_block(matrix.num_rows, width, width as u64);
+        for backend in [CholeskyBackend::Faer, CholeskyBackend::NalgebraSparse] {
+            let x = solve_with(backend, &matrix, &b, width);
+            let residual = relative_residual(&matrix, &x, &b, width);
+            assert!(residual < 1e-11, "{backend:?} width {width}: residual {residual:e}");
+        }
+    }
+}
+
+#[test]
+fn backends_and_faer_stock_solve_agree() {
+    let matrix = grid_laplacian(20, 23, 1e-2, 3);
+    let width = 37;
+    let b = random_block(matrix.num_rows, width, 11);
+    let faer = solve_with(CholeskyBackend::Faer, &matrix, &b, width);
+    let nalgebra = solve_with(CholeskyBackend::NalgebraSparse, &matrix, &b, width);
+    let mut stock = FaerCholesky::analyze(matrix.pattern()).unwrap();
+    stock.refactor(&matrix.values).unwrap();
+    let mut faer_stock = b.clone();
+    stock.solve_in_place_with_faer(&mut faer_stock, width);
+    let scale = faer.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for i in 0..faer.len() {
+        assert!((faer[i] - nalgebra[i]).abs() <= 1e-12 * scale, "faer vs nalgebra at {i}");
+        assert!((faer[i] - faer_stock[i]).abs() <= 1e-12 * scale, "kernel vs faer solve at {i}");
+    }
+}
+
+#[test]
+fn amd_reduces_fill_on_a_shuffled_grid() {
+    // A 30×30 grid in natural order has a bandwidth-30 factor (~27k entries); a shuffled order
+    // without reordering would be far worse. AMD must beat the banded fill.
+    let matrix = grid_laplacian(30, 30, 1.0, 5);
+    let factorization = FaerCholesky::analyze(matrix.pattern()).unwrap();
+    assert!(factorization.factor_nonzeros() < 20_000, "fill {}", factorization.factor_nonzeros());
+}
+
+#[test]
+fn refactor_uses_the_new_values_and_fresh_shares_the_analysis() {
+    let first = grid_laplacian(9, 11, 0.5, 1);
+    let mut second = first.clone();
+    for value in &mut second.values {
+        *value *= 3.0;
+    }
+    let b = random_block(first.num_rows, 5, 2);
+    for backend in [CholeskyBackend::Faer, CholeskyBackend::NalgebraSparse] {
+        let mut factorization = backend.analyze(first.pattern()).unwrap();
+        factorization.refactor(&first.values).unwrap();
+        factorization.refactor(&second.values).unwrap();
+        let mut x = b.clone();
+        factorization.solve_in_place(&mut x, 5);
+        assert!(relative_residual(&second, &x, &b, 5) < 1e-12, "{backend:?} refactor");
+        let mut other = factorization.fresh();
+        other.refactor(&first.values).unwrap();
+        let mut y = b.clone();
+        other.solve_in_place(&mut y, 5);
+        assert!(relative_residual(&first, &y, &b, 5) < 1e-12, "{backend:?} fresh");
+    }
+}
+
+#[test]
+fn indefinite_and_non_finite_matrices_are_reported() {
+    let mut matrix = grid_laplacian(6, 6, 1.0, 9);
+    for backend in [CholeskyBackend::Faer, CholeskyBackend::NalgebraSparse] {
+        let mut factorization = backend.analyze(matrix.pattern()).unwrap();
+        let mut indefinite = matrix.values.clone();
+        for column in 0..matrix.num_rows {
+            for slot in matrix.col_offsets[column]..matrix.col_offsets[column + 1] {
+                if matrix.row_indices[slot] == column && column == 17 {
+                    indefinite[slot] = -5.0;
+                }
+            }
+        }
+        assert!(matches!(
+            factorization.refactor(&indefinite),
+            Err(FactorizationError::NotPositiveDefinite { .. })
+        ));
+        let mut poisoned = matrix.values.clone();
+        poisoned[4] = f64::NAN;
+        assert_eq!(
+            factorization.refactor(&poisoned),
+            Err(FactorizationError::NonFiniteValue { slot: 4 })
+        );
+    }
+    matrix.values[0] = f64::INFINITY;
+    let mut factorization = CholeskyBackend::Faer.analyze(matrix.pattern()).unwrap();
+    assert_eq!(factorization.refactor(&matrix.values), Err(FactorizationError::NonFiniteValue { slot: 0 }));
+}
+
+#[test]
+#[should_panic(expected = "solve before a successful numeric factorization")]
+fn solving_after_a_failed_factorization_panics() {
+    let matrix = grid_laplacian(4, 4, 1.0, 1);
+    let mut factorization = FaerCholesky::analyze(matrix.pattern()).unwrap();
+    let mut bad = matrix.values.clone();
+    bad[0] = f64::NAN;
+    let _ = factorization.refactor(&bad);
+    let mut x = vec![1.0; 16];
+    factorization.solve_in_place(&mut x, 1);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    #[test]
+    fn random_grids_solve_to_machine_precision(
+        rows in 1usize..14, columns in 1usize..14, width in 1usize..40,
+        shift in 1e-4f64..10.0, seed in any::<u64>(),
+    ) {
+        let matrix = grid_laplacian(rows, columns, shift, seed);
+        let b = random_block(matrix.num_rows, width, seed ^ 1);
+        let faer = solve_with(CholeskyBackend::Faer, &matrix, &b, width);
+        let nalgebra = solve_with(CholeskyBackend::NalgebraSparse, &matrix, &b, width);
+        prop_assert!(relative_residual(&matrix, &faer, &b, width) < 1e-10);
+        prop_assert!(relative_residual(&matrix, &nalgebra, &b, width) < 1e-10);
+    }
+}

@@ -1,0 +1,123 @@
+//! The error type of this crate: what can be wrong with the mesh, the options or the numbers.
+
+use crate::cholesky::FactorizationError;
+use mesh_calculus::CalculusError;
+
+/// Which of the two systems of the heat method a factorization failure is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum HeatSystem {
+    /// `H = M + tS`, the heat step.
+    Heat,
+    /// `P = S + δM`, the Poisson step.
+    Poisson,
+}
+
+/// Everything that can go wrong computing heat geodesics or their gradient.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum HeatError {
+    /// The mesh has no face or no vertex.
+    #[error("the mesh is empty ({num_vertices} vertices, {num_faces} faces)")]
+    EmptyMesh {
+        /// Number of vertices.
+        num_vertices: usize,
+        /// Number of faces.
+        num_faces: usize,
+    },
+    /// A vertex belongs to no face: its heat and Poisson rows would be zero.
+    #[error("vertex {vertex} belongs to no face")]
+    UnreferencedVertex {
+        /// The vertex index.
+        vertex: usize,
+    },
+    /// A face's edge lengths do not form a triangle of positive area.
+    #[error("face {face} is degenerate (zero area or lengths that break the triangle inequality)")]
+    DegenerateFace {
+        /// The face index (of the input faces).
+        face: usize,
+    },
+    /// A face list that is not a manifold triangle mesh (or refers to missing vertices).
+    #[error("non-manifold or invalid connectivity: {0}")]
+    NonManifold(CalculusError),
+    /// A coordinate is NaN or infinite.
+    #[error("vertex {vertex} has a non-finite coordinate")]
+    NonFinitePosition {
+        /// The vertex index.
+        vertex: usize,
+    },
+    /// An option is out of its domain.
+    #[error("invalid option `{name}`: {reason}")]
+    InvalidOption {
+        /// The option's field name.
+        name: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A source index is not a vertex of the mesh.
+    #[error("source {source_vertex} is out of range ({num_vertices} vertices)")]
+    SourceOutOfRange {
+        /// The offending source.
+        source_vertex: u32,
+        /// Number of vertices.
+        num_vertices: usize,
+    },
+    /// Symmetrization needs one row per vertex, in vertex order.
+    #[error("symmetrize needs Sources::All")]
+    SymmetrizeNeedsAllSources,
+    /// The positions do not match the solver's vertex count.
+    #[error("expected {expected} positions, got {found}")]
+    PositionCountMismatch {
+        /// Vertices of the solver's mesh.
+        expected: usize,
+        /// Positions handed in.
+        found: usize,
+    },
+    /// The gradient handed to a VJP does not have the shape of the distances.
+    #[error("expected {expected} distance gradients, got {found}")]
+    GradientShapeMismatch {
+        /// `sources × vertices`.
+        expected: usize,
+        /// Values handed in.
+        found: usize,
+    },
+    /// An incoming gradient value is NaN or infinite.
+    #[error("incoming gradient value {index} is not finite")]
+    NonFiniteGradient {
+        /// Index into the flattened row-major gradient.
+        index: usize,
+    },
+    /// The intrinsic Delaunay flips failed.
+    #[error("intrinsic Delaunay triangulation failed: {0}")]
+    IntrinsicDelaunay(CalculusError),
+    /// A sparse factorization failed.
+    #[error("factorization of the {system:?} matrix failed: {error}")]
+    Factorization {
+        /// Which system.
+        system: HeatSystem,
+        /// Why.
+        error: FactorizationError,
+    },
+    /// A result came out NaN or infinite although the inputs were finite (the mesh is too
+    /// degenerate for the chosen time step, or values overflowed).
+    #[error("non-finite {quantity} at row {row}, column {column}")]
+    NonFiniteResult {
+        /// What was computed (`"distance"`, `"position gradient"`, ...).
+        quantity: &'static str,
+        /// Row (source index in the output, or vertex).
+        row: usize,
+        /// Column (vertex, or coordinate).
+        column: usize,
+    },
+}
+
+impl HeatError {
+    /// Maps an error of mesh-calculus about the *input* connectivity or geometry.
+    pub(crate) fn from_input(error: CalculusError) -> Self {
+        match error {
+            CalculusError::DegenerateFace { face } => HeatError::DegenerateFace { face },
+            CalculusError::NonFinitePosition { vertex } => HeatError::NonFinitePosition { vertex },
+            other => HeatError::NonManifold(other),
+        }
+    }
+}

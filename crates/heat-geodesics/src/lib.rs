@@ -1,0 +1,64 @@
+//! Differentiable heat-method geodesic distances on triangle meshes: one source, a set of
+//! sources or all pairs, with an exact vector-Jacobian product (VJP) with respect to the
+//! vertex positions, and a robust mode built on the intrinsic Delaunay triangulation.
+//!
+//! This is based on: Crane, Weischedel, Wardetzky, "Geodesics in Heat" (ACM TOG 2013) and, for
+//! the robust mode, Sharp, Soliman, Crane, "Navigating Intrinsic Triangulations" (SIGGRAPH
+//! 2019). Everything is a function of edge lengths; positions enter through `ℓ = |x_i − x_j|`.
+//!
+//! For sources E (columns of the identity), with `S` the PSD cotan stiffness, `M` the lumped
+//! mass, `G` the per-face hat gradients and `W = diag(A_f)`:
+//! 1. heat `U = (M + tS)⁻¹ E`;
+//! 2. `Y_f = Γ_f / sqrt(|Γ_f|² + ε²)`, `Γ = G U`;
+//! 3. `B = −Gᵀ W Y`;
+//! 4. Poisson `Φ = (S + (δ/A) M)⁻¹ B`;
+//! 5. `D_{:,s} = Φ_{:,s} − Φ_{s,s}`, optionally `(D + Dᵀ)/2`.
+//!
+//! # Principal types
+//! - [`HeatGeodesicSolver`]: built once per connectivity; [`HeatGeodesicSolver::distances`],
+//!   [`HeatGeodesicSolver::forward`] (distances + [`HeatState`]), [`HeatGeodesicSolver::prefactor`]
+//!   then [`HeatGeodesicSolver::solve`] for many source sets on one geometry.
+//! - [`HeatState::vjp`]: `∂L/∂D` → [`HeatGradient`] (positions and input edge lengths).
+//! - [`geodesic_distances`]: the one-off function. [`HeatOptions`], [`TimeStep`], [`Sources`],
+//!   [`DistanceMatrix`], [`HeatError`].
+//! - [`cholesky`]: the sparse SPD factorization trait and its faer and nalgebra-sparse backends.
+//!
+//! # Example
+//! ```
+//! use heat_geodesics::{HeatGeodesicSolver, HeatOptions, Sources};
+//! // A regular octahedron: the geodesic distance between opposite poles is π/√2·… on its
+//! // surface; here we only check the basics.
+//! let positions = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0],
+//!                  [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
+//! let faces = [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4],
+//!              [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+//! let mut solver = HeatGeodesicSolver::new(6, &faces, HeatOptions::default())?;
+//! let (distances, state) = solver.forward(&positions, &Sources::All)?;
+//! assert_eq!(distances.get(4, 4), 0.0);                     // zero at the source
+//! assert!(distances.get(4, 5) > distances.get(4, 0));       // the far pole is farthest
+//! // Gradient of the sum of all distances with respect to the positions:
+//! let gradient = state.vjp(&vec![1.0; distances.values.len()])?;
+//! assert_eq!(gradient.positions.len(), 6);
+//! # Ok::<(), heat_geodesics::HeatError>(())
+//! ```
+//!
+//! # Current state / limitations
+//! - Distances are the heat method's approximation (about 1 % mean error on a 2 562-vertex
+//!   sphere at `t = h²`), not exact geodesics; they are not symmetric unless `symmetrize`.
+//! - The VJP is exact for the computed distances; through the intrinsic flips it holds the
+//!   flip sequence fixed (the distances are only piecewise smooth where it changes).
+//! - Memory of [`HeatGeodesicSolver::forward`]: three `n × k` f64 arrays (distances, `U`, `Φ`).
+//! - No intrinsic mollification yet: a mesh with near-zero-area faces is rejected or badly
+//!   conditioned rather than repaired.
+#![deny(missing_docs)]
+
+pub mod cholesky;
+mod error;
+mod faces;
+mod operators;
+mod options;
+mod solver;
+
+pub use error::{HeatError, HeatSystem};
+pub use options::{DistanceMatrix, HeatGradient, HeatOptions, Sources, TimeStep};
+pub use solver::{HeatGeodesicSolver, HeatState, geodesic_distances};

@@ -1,0 +1,227 @@
+//! The operators of one geometry: the (possibly intrinsically flipped) triangulation, its
+//! per-face quantities, the values of `S`, `M`, `H = M + tS`, `P = S + (δ/A)M`, and the two
+//! factorizations; plus the reverse of their construction, from matrix bars to edge lengths.
+
+use crate::cholesky::{CholeskyBackend, SpdFactorization, SymmetricPattern};
+use crate::error::{HeatError, HeatSystem};
+use crate::faces::{FaceBars, FaceData};
+use crate::options::{HeatOptions, TimeStep};
+use mesh_calculus::{
+    EdgeTopology, IntrinsicDelaunay, LaplacianAssembly, corner_cotans, corner_cotans_vjp,
+    corner_lengths_from_edges, corner_lengths_from_edges_vjp, face_areas, face_areas_vjp,
+    face_hat_gradients, face_hat_gradients_vjp, lumped_mass, lumped_mass_vjp,
+    validate_corner_lengths,
+};
+use std::sync::Arc;
+
+/// A sparsity pattern with its symbolic factorizations, reused while the connectivity of the
+/// operators' triangulation stays the same.
+#[derive(Debug)]
+pub(crate) struct PatternCache {
+    /// Faces the pattern was built from.
+    pub faces: Vec<[u32; 3]>,
+    pub assembly: Arc<LaplacianAssembly>,
+    pub heat: Box<dyn SpdFactorization>,
+    pub poisson: Box<dyn SpdFactorization>,
+}
+
+impl PatternCache {
+    pub fn new(
+        num_vertices: usize,
+        faces: &[[u32; 3]],
+        backend: CholeskyBackend,
+    ) -> Result<Self, HeatError> {
+        let assembly = LaplacianAssembly::try_new(num_vertices, faces).map_err(HeatError::from_input)?;
+        let pattern = SymmetricPattern {
+            num_rows: num_vertices,
+            col_offsets: assembly.col_offsets(),
+            row_indices: assembly.row_indices(),
+        };
+        let heat = backend
+            .analyze(pattern)
+            .map_err(|error| HeatError::Factorization { system: HeatSystem::Heat, error })?;
+        let poisson = heat.fresh();
+        Ok(Self { faces: faces.to_vec(), assembly: Arc::new(assembly), heat, poisson })
+    }
+
+    /// A cache for the same pattern whose factorizations can be refilled while `self`'s are
+    /// still in use (the symbolic analysis is shared).
+    pub fn fresh(&self) -> Self {
+        Self {
+            faces: self.faces.clone(),
+            assembly: Arc::clone(&self.assembly),
+            heat: self.heat.fresh(),
+            poisson: self.poisson.fresh(),
+        }
+    }
+}
+
+/// Everything the forward pass built from one geometry and the backward pass needs again.
+#[derive(Debug)]
+pub(crate) struct Operators {
+    pub num_vertices: usize,
+    /// `#E` of the input (unchanged by flips).
+    pub num_input_edges: usize,
+    /// Faces, face edges and corner lengths of the triangulation the operators are built on.
+    pub face_edges: Vec<[u32; 3]>,
+    pub corner_lengths: Vec<[f64; 3]>,
+    pub delaunay: Option<IntrinsicDelaunay>,
+    pub areas: Vec<f64>,
+    pub hat_gradients: Vec<[[f64; 2]; 3]>,
+    pub mass: Vec<f64>,
+    pub stiffness: Vec<f64>,
+    /// Mean input edge length `h` and heat time step `t`.
+    pub mean_edge_length: f64,
+    pub time: f64,
+    /// `δ / A` of the Poisson system, and `A`.
+    pub poisson_mass_scale: f64,
+    pub total_area: f64,
+    pub pattern: PatternCache,
+}
+
+impl Operators {
+    pub fn faces(&self) -> &[[u32; 3]] {
+        &self.pattern.faces
+    }
+
+    pub fn face_data(&self) -> FaceData<'_> {
+        FaceData { faces: self.faces(), areas: &self.areas, hat_gradients: &self.hat_gradients }
+    }
+
+    /// Builds the operators of `edge_lengths` on `faces` (described by `topology`) and factors
+    /// both systems. `cache` is reused when its pattern matches the triangulation.
+    pub fn build(
+        num_vertices: usize,
+        topology: &EdgeTopology,
+        faces: &[[u32; 3]],
+        edge_lengths: &[f64],
+        options: &HeatOptions,
+        cache: Option<PatternCache>,
+    ) -> Result<Self, HeatError> {
+        // === Input geometry: reject degenerate faces of the input by their own index.
+        let input_corner_lengths = corner_lengths_from_edges(&topology.face_edges, edge_lengths);
+        validate_corner_lengths(&input_corner_lengths).map_err(HeatError::from_input)?;
+        let mean_edge_length = edge_lengths.iter().sum::<f64>() / edge_lengths.len() as f64;
+        let time = match options.time_step {
+            TimeStep::Coefficient(c) => c * mean_edge_length * mean_edge_length,
+            TimeStep::Absolute(t) => t,
+        };
+
+        // === Triangulation: the input, or its intrinsic Delaunay flip.
+        let (delaunay, triangulation_faces, face_edges, corner_lengths) = if options.robust {
+            let delaunay = IntrinsicDelaunay::new(topology, faces, edge_lengths)
+                .map_err(HeatError::IntrinsicDelaunay)?;
+            let corner_lengths = delaunay.corner_lengths();
+            validate_corner_lengths(&corner_lengths).map_err(HeatError::IntrinsicDelaunay)?;
+            let flipped_faces = delaunay.faces.clone();
+            let face_edges = delaunay.face_edges.clone();
+            (Some(delaunay), flipped_faces, face_edges, corner_lengths)
+        } else {
+            (None, faces.to_vec(), topology.face_edges.clone(), input_corner_lengths)
+        };
+
+        // === Per-face geometry and the matrices.
+        let areas = face_areas(&corner_lengths);
+        let cotans = corner_cotans(&corner_lengths);
+        let hat_gradients = face_hat_gradients(&corner_lengths);
+        let mass = lumped_mass(num_vertices, &triangulation_faces, &areas);
+        let total_area: f64 = areas.iter().sum();
+        let poisson_mass_scale = options.poisson_regularization / total_area;
+
+        let mut pattern = match cache {
+            Some(cache) if cache.faces == triangulation_faces => cache,
+            _ => PatternCache::new(num_vertices, &triangulation_faces, options.backend)?,
+        };
+        let stiffness = pattern.assembly.stiffness_values(&cotans);
+        let diagonal = pattern.assembly.diagonal_slots();
+        let mut heat_values: Vec<f64> = stiffness.iter().map(|s| time * s).collect();
+        let mut poisson_values = stiffness.clone();
+        for (i, &slot) in diagonal.iter().enumerate() {
+            heat_values[slot] += mass[i];
+            poisson_values[slot] += poisson_mass_scale * mass[i];
+        }
+
+        // === Numeric factorizations (symbolic analysis reused from the pattern cache).
+        pattern
+            .heat
+            .refactor(&heat_values)
+            .map_err(|error| HeatError::Factorization { system: HeatSystem::Heat, error })?;
+        pattern
+            .poisson
+            .refactor(&poisson_values)
+            .map_err(|error| HeatError::Factorization { system: HeatSystem::Poisson, error })?;
+
+        Ok(Self {
+            num_vertices,
+            num_input_edges: topology.num_edges(),
+            face_edges,
+            corner_lengths,
+            delaunay,
+            areas,
+            hat_gradients,
+            mass,
+            stiffness,
+            mean_edge_length,
+            time,
+            poisson_mass_scale,
+            total_area,
+            pattern,
+        })
+    }
+
+    /// Reverse of [`Operators::build`]: from the bars on the values of `P` and `H` (on the
+    /// pattern) and the per-face bars of the divergence, the bar on the input edge lengths.
+    pub fn vjp(
+        &self,
+        options: &HeatOptions,
+        poisson_bar: &[f64],
+        heat_bar: &[f64],
+        face_bars: &FaceBars,
+    ) -> Vec<f64> {
+        let assembly = &self.pattern.assembly;
+        let diagonal = assembly.diagonal_slots();
+        // === Matrices: P = S + (δ/A) M, H = M + t S.
+        let stiffness_bar: Vec<f64> =
+            poisson_bar.iter().zip(heat_bar).map(|(p, h)| p + self.time * h).collect();
+        let mut mass_bar = vec![0.0; self.num_vertices];
+        let mut scale_bar = 0.0;
+        for (i, &slot) in diagonal.iter().enumerate() {
+            mass_bar[i] = self.poisson_mass_scale * poisson_bar[slot] + heat_bar[slot];
+            scale_bar += poisson_bar[slot] * self.mass[i];
+        }
+        let time_bar: f64 = heat_bar.iter().zip(&self.stiffness).map(|(h, s)| h * s).sum();
+        // δ/A with A = Σ_f A_f: every face area gets −scale_bar · δ / A².
+        let total_area_bar = -scale_bar * self.poisson_mass_scale / self.total_area;
+
+        // === Per-face geometry back to the corner lengths.
+        let cotans_bar = assembly.stiffness_values_vjp(&stiffness_bar);
+        let mut corner_bar = corner_cotans_vjp(&self.corner_lengths, &cotans_bar);
+        let mut areas_bar = lumped_mass_vjp(self.faces(), &mass_bar);
+        for (a, f) in areas_bar.iter_mut().zip(&face_bars.areas) {
+            *a += f + total_area_bar;
+        }
+        let from_areas = face_areas_vjp(&self.corner_lengths, &areas_bar);
+        let from_gradients = face_hat_gradients_vjp(&self.corner_lengths, &face_bars.hat_gradients);
+        for ((total, a), g) in corner_bar.iter_mut().zip(&from_areas).zip(&from_gradients) {
+            for c in 0..3 {
+                total[c] += a[c] + g[c];
+            }
+        }
+
+        // === Corner lengths → (flipped) edge lengths → input edge lengths.
+        let triangulation_bar =
+            corner_lengths_from_edges_vjp(&self.face_edges, self.num_input_edges, &corner_bar);
+        let mut edge_bar = match &self.delaunay {
+            Some(delaunay) => delaunay.edge_lengths_vjp(&triangulation_bar),
+            None => triangulation_bar,
+        };
+        // t = c·h², h = mean input edge length: ∂t/∂ℓ_e = 2 c h / #E.
+        if let TimeStep::Coefficient(c) = options.time_step {
+            let per_edge = time_bar * 2.0 * c * self.mean_edge_length / edge_bar.len() as f64;
+            for e in &mut edge_bar {
+                *e += per_edge;
+            }
+        }
+        edge_bar
+    }
+}

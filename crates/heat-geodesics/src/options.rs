@@ -1,0 +1,143 @@
+//! Options, sources and the shapes of the results.
+
+use crate::HeatError;
+use crate::cholesky::CholeskyBackend;
+
+/// How the heat time step `t` is chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum TimeStep {
+    /// `t = c·h²`, `h` = mean edge length of the input mesh (recomputed from every geometry,
+    /// and differentiated). Crane et al. recommend `c = 1`.
+    Coefficient(f64),
+    /// A fixed `t`, in squared length units.
+    Absolute(f64),
+}
+
+/// Options of the heat method. Build with `HeatOptions { robust: false, ..Default::default() }`.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct HeatOptions {
+    /// Heat time step (default `Coefficient(1.0)`).
+    pub time_step: TimeStep,
+    /// Normalization `Y = Γ / sqrt(|Γ|² + ε²)` of the heat gradient Γ. Default `0`: the exact
+    /// unit field, with `Y = 0` where Γ is exactly zero. A positive ε smooths the
+    /// normalization where `|Γ| ≲ ε`; since Γ scales like `1/s³` when the mesh is scaled by `s`,
+    /// a fixed ε breaks scale equivariance.
+    pub epsilon: f64,
+    /// Intrinsic Delaunay triangulation by edge flips before building the operators (default
+    /// `true`). Plain cotan operators give large errors on meshes with obtuse triangles.
+    pub robust: bool,
+    /// δ of the Poisson system `P = S + (δ / A) M`, `A` = total area (default `1e-6`). `S`
+    /// alone is singular (constants); this makes P definite while perturbing distances by
+    /// about δ / (λ₁ A) relative (λ₁ = first nonzero eigenvalue, λ₁A ≈ 25 on a sphere), and
+    /// it is scale-free.
+    pub poisson_regularization: f64,
+    /// Return `(D + Dᵀ)/2` (needs `Sources::All`; default `false`).
+    pub symmetrize: bool,
+    /// Right-hand sides solved together in one panel (default 32: one SIMD panel of the
+    /// solve kernel; memory per worker ≈ 5 · 8 · n · chunk_columns bytes).
+    pub chunk_columns: usize,
+    /// Worker threads for the column panels; `0` = rayon's global pool (default).
+    pub threads: usize,
+    /// Sparse Cholesky backend (default faer).
+    pub backend: CholeskyBackend,
+}
+
+impl Default for HeatOptions {
+    fn default() -> Self {
+        Self {
+            time_step: TimeStep::Coefficient(1.0),
+            epsilon: 0.0,
+            robust: true,
+            poisson_regularization: 1e-6,
+            symmetrize: false,
+            chunk_columns: 32,
+            threads: 0,
+            backend: CholeskyBackend::Faer,
+        }
+    }
+}
+
+impl HeatOptions {
+    /// Checks every field's domain.
+    pub fn validate(&self) -> Result<(), HeatError> {
+        let invalid = |name, reason: &str| {
+            Err(HeatError::InvalidOption { name, reason: reason.to_string() })
+        };
+        match self.time_step {
+            TimeStep::Coefficient(c) | TimeStep::Absolute(c) if !(c.is_finite() && c > 0.0) => {
+                return invalid("time_step", "must be finite and positive");
+            }
+            _ => {}
+        }
+        if !(self.epsilon.is_finite() && self.epsilon >= 0.0) {
+            return invalid("epsilon", "must be finite and non-negative");
+        }
+        if !(self.poisson_regularization.is_finite() && self.poisson_regularization > 0.0) {
+            return invalid("poisson_regularization", "must be finite and positive");
+        }
+        if self.chunk_columns == 0 {
+            return invalid("chunk_columns", "must be at least 1");
+        }
+        Ok(())
+    }
+}
+
+/// Which vertices distances are measured from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Sources {
+    /// Every vertex, in order: the all-pairs matrix.
+    All,
+    /// These vertices, in this order (repeats allowed).
+    Vertices(Vec<u32>),
+}
+
+impl Sources {
+    /// The source list for a mesh of `num_vertices` vertices.
+    pub(crate) fn resolve(&self, num_vertices: usize) -> Result<Vec<u32>, HeatError> {
+        match self {
+            Sources::All => Ok((0..num_vertices as u32).collect()),
+            Sources::Vertices(list) => {
+                if let Some(&bad) = list.iter().find(|&&s| s as usize >= num_vertices) {
+                    return Err(HeatError::SourceOutOfRange { source_vertex: bad, num_vertices });
+                }
+                Ok(list.clone())
+            }
+        }
+    }
+}
+
+/// Distances from each source to every vertex, row-major: `values[r * num_vertices + v]` is
+/// the distance from `sources[r]` to vertex `v`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DistanceMatrix {
+    /// The source of each row.
+    pub sources: Vec<u32>,
+    /// Number of columns.
+    pub num_vertices: usize,
+    /// `sources.len() × num_vertices` values.
+    pub values: Vec<f64>,
+}
+
+impl DistanceMatrix {
+    /// Row `r`: distances from `sources[r]`.
+    pub fn row(&self, r: usize) -> &[f64] {
+        &self.values[r * self.num_vertices..(r + 1) * self.num_vertices]
+    }
+
+    /// Distance from `sources[r]` to vertex `v`.
+    pub fn get(&self, r: usize, v: usize) -> f64 {
+        self.values[r * self.num_vertices + v]
+    }
+}
+
+/// Gradient of a scalar loss with respect to the inputs of the forward pass.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeatGradient {
+    /// `∂L/∂x_i`, one per vertex.
+    pub positions: Vec<[f64; 3]>,
+    /// `∂L/∂ℓ_e` for the input edges, in `mesh_calculus::EdgeTopology` order (the positions'
+    /// gradient is this one pushed through `ℓ_e = |x_a − x_b|`).
+    pub edge_lengths: Vec<f64>,
+}
