@@ -16,7 +16,6 @@ pub enum TimeStep {
 
 /// Options of the heat method. Build with `HeatOptions { robust: false, ..Default::default() }`.
 #[derive(Debug, Clone, PartialEq)]
-#[non_exhaustive]
 pub struct HeatOptions {
     /// Heat time step (default `Coefficient(1.0)`).
     pub time_step: TimeStep,
