@@ -22,36 +22,21 @@ pub fn intrinsic_gradient(
     hat_gradients: &[[[f64; 2]; 3]],
 ) -> CscMatrix<f64> {
     assert_eq!(faces.len(), hat_gradients.len(), "intrinsic_gradient: one triple per face");
-    let mut coo = CooMatrix::new(2 * faces.len(), num_vertices);
-    for (f, (face, g)) in faces.iter().zip(hat_gradients).enumerate() {
-        for c in 0..3 {
-            for d in 0..2 {
-                coo.push(2 * f + d, face[c] as usize, g[c][d]);
-            }
-        }
-    }
-    CscMatrix::from(&coo)
+    stacked_gradient(num_vertices, faces, hat_gradients)
 }
 
 /// Extrinsic per-face gradient `G`, shape `3#F × #V`: rows `3f..3f + 3` are the x, y, z
 /// components in ℝ³ of the gradient of the piecewise-linear interpolant on face `f` (tangent to
 /// the face; see [`crate::extrinsic_hat_gradients`]). Strong form; `S = Gᵀ W G` with
-/// `W = diag(A_f) ⊗ I₃`.
+/// `W = diag(A_f) ⊗ I₃`. libigl's `grad` holds the same entries with the rows ordered by
+/// component first (all x, then all y, then all z).
 pub fn extrinsic_gradient(
     num_vertices: usize,
     faces: &[[u32; 3]],
     hat_gradients: &[[[f64; 3]; 3]],
 ) -> CscMatrix<f64> {
     assert_eq!(faces.len(), hat_gradients.len(), "extrinsic_gradient: one triple per face");
-    let mut coo = CooMatrix::new(3 * faces.len(), num_vertices);
-    for (f, (face, g)) in faces.iter().zip(hat_gradients).enumerate() {
-        for c in 0..3 {
-            for d in 0..3 {
-                coo.push(3 * f + d, face[c] as usize, g[c][d]);
-            }
-        }
-    }
-    CscMatrix::from(&coo)
+    stacked_gradient(num_vertices, faces, hat_gradients)
 }
 
 /// Weak (integrated) divergence of a per-face intrinsic vector field, shape `#V × 2#F`:
@@ -64,16 +49,9 @@ pub fn intrinsic_divergence(
     hat_gradients: &[[[f64; 2]; 3]],
     face_areas: &[f64],
 ) -> CscMatrix<f64> {
+    assert_eq!(faces.len(), hat_gradients.len(), "intrinsic_divergence: one triple per face");
     assert_eq!(faces.len(), face_areas.len(), "intrinsic_divergence: one area per face");
-    let mut coo = CooMatrix::new(num_vertices, 2 * faces.len());
-    for (f, ((face, g), &area)) in faces.iter().zip(hat_gradients).zip(face_areas).enumerate() {
-        for c in 0..3 {
-            for d in 0..2 {
-                coo.push(face[c] as usize, 2 * f + d, -area * g[c][d]);
-            }
-        }
-    }
-    CscMatrix::from(&coo)
+    stacked_divergence(num_vertices, faces, hat_gradients, face_areas)
 }
 
 /// Weak (integrated) divergence of a per-face field in ℝ³, shape `#V × 3#F`: `div = −Gᵀ W`
@@ -84,16 +62,82 @@ pub fn extrinsic_divergence(
     hat_gradients: &[[[f64; 3]; 3]],
     face_areas: &[f64],
 ) -> CscMatrix<f64> {
+    assert_eq!(faces.len(), hat_gradients.len(), "extrinsic_divergence: one triple per face");
     assert_eq!(faces.len(), face_areas.len(), "extrinsic_divergence: one area per face");
-    let mut coo = CooMatrix::new(num_vertices, 3 * faces.len());
-    for (f, ((face, g), &area)) in faces.iter().zip(hat_gradients).zip(face_areas).enumerate() {
-        for c in 0..3 {
-            for d in 0..3 {
-                coo.push(face[c] as usize, 3 * f + d, -area * g[c][d]);
+    stacked_divergence(num_vertices, faces, hat_gradients, face_areas)
+}
+
+/// Whether corner `c` is the first corner of `face` holding its vertex (a Δ-complex face may
+/// repeat a vertex; its entries are then summed into the first occurrence).
+#[inline]
+fn first_occurrence(face: &[u32; 3], c: usize) -> bool {
+    (0..c).all(|k| face[k] != face[c])
+}
+
+/// `K#F × #V` gradient written straight into CSC: column `v` lists rows `K f + d` of the faces
+/// around `v` in face order, so no sort is needed.
+fn stacked_gradient<const K: usize>(
+    num_vertices: usize,
+    faces: &[[u32; 3]],
+    hat_gradients: &[[[f64; K]; 3]],
+) -> CscMatrix<f64> {
+    let mut col_offsets = vec![0usize; num_vertices + 1];
+    for face in faces {
+        for c in (0..3).filter(|&c| first_occurrence(face, c)) {
+            col_offsets[face[c] as usize + 1] += K;
+        }
+    }
+    for v in 0..num_vertices {
+        col_offsets[v + 1] += col_offsets[v];
+    }
+    let nnz = col_offsets[num_vertices];
+    let mut next = col_offsets[..num_vertices].to_vec();
+    let mut row_indices = vec![0usize; nnz];
+    let mut values = vec![0.0; nnz];
+    for (f, (face, g)) in faces.iter().zip(hat_gradients).enumerate() {
+        for c in (0..3).filter(|&c| first_occurrence(face, c)) {
+            let v = face[c] as usize;
+            for d in 0..K {
+                let sum: f64 = (c..3).filter(|&k| face[k] == face[c]).map(|k| g[k][d]).sum();
+                row_indices[next[v]] = K * f + d;
+                values[next[v]] = sum;
+                next[v] += 1;
             }
         }
     }
-    CscMatrix::from(&coo)
+    CscMatrix::try_from_csc_data(K * faces.len(), num_vertices, col_offsets, row_indices, values)
+        .expect("the gradient pattern is built sorted")
+}
+
+/// `#V × K#F` weak divergence `−Gᵀ W` written straight into CSC: column `K f + d` lists the
+/// (sorted, distinct) vertices of face `f`.
+fn stacked_divergence<const K: usize>(
+    num_vertices: usize,
+    faces: &[[u32; 3]],
+    hat_gradients: &[[[f64; K]; 3]],
+    face_areas: &[f64],
+) -> CscMatrix<f64> {
+    let mut col_offsets = Vec::with_capacity(K * faces.len() + 1);
+    let mut row_indices = Vec::with_capacity(3 * K * faces.len());
+    let mut values = Vec::with_capacity(3 * K * faces.len());
+    col_offsets.push(0);
+    for ((face, g), &area) in faces.iter().zip(hat_gradients).zip(face_areas) {
+        let mut corners = [0usize, 1, 2];
+        corners.sort_unstable_by_key(|&c| face[c]);
+        for d in 0..K {
+            for (k, &c) in corners.iter().enumerate() {
+                if k > 0 && face[corners[k - 1]] == face[c] {
+                    *values.last_mut().expect("a previous entry") -= area * g[c][d];
+                    continue;
+                }
+                row_indices.push(face[c] as usize);
+                values.push(-area * g[c][d]);
+            }
+            col_offsets.push(row_indices.len());
+        }
+    }
+    CscMatrix::try_from_csc_data(num_vertices, K * faces.len(), col_offsets, row_indices, values)
+        .expect("the divergence pattern is built sorted")
 }
 
 /// Exterior derivative on 0-forms, shape `#E × #V`: `(d0 u)_e = u_b − u_a` for edge `e = [a, b]`
@@ -186,4 +230,30 @@ pub fn hodge_star_2(face_areas: &[f64]) -> Result<CscMatrix<f64>, CalculusError>
     }
     let inverse: Vec<f64> = face_areas.iter().map(|a| 1.0 / a).collect();
     Ok(diagonal_matrix(&inverse))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn repeated_vertices_are_summed_in_gradient_and_divergence() {
+        // Face 0 lists vertex 1 twice (a Δ-complex face); its two columns merge into one.
+        let faces = [[0, 1, 1], [0, 1, 2]];
+        let g = [[[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]], [[7.0, 8.0], [9.0, 10.0], [11.0, 12.0]]];
+        let gradient = intrinsic_gradient(3, &faces, &g);
+        let entry = |m: &CscMatrix<f64>, i, j| m.get_entry(i, j).map_or(0.0, |e| e.into_value());
+        assert_eq!(entry(&gradient, 0, 1), 8.0);
+        assert_eq!(entry(&gradient, 1, 1), 10.0);
+        assert_eq!(entry(&gradient, 2, 2), 11.0);
+        assert_eq!(gradient.nnz(), 2 * 2 + 2 * 3);
+        let divergence = intrinsic_divergence(3, &faces, &g, &[0.5, 2.0]);
+        let areas_of_rows = [0.5, 0.5, 2.0, 2.0];
+        for i in 0..4 {
+            for j in 0..3 {
+                let expected = -areas_of_rows[i] * entry(&gradient, i, j);
+                assert_eq!(entry(&divergence, j, i), expected);
+            }
+        }
+    }
 }

@@ -19,7 +19,9 @@ fn stretched_mesh() -> impl Strategy<Value = Mesh> {
     })
 }
 
-/// `½(cot α + cot β)` of every edge with two sides in distinct faces (others are `None`).
+/// `½(cot α + cot β)` of every edge with two sides (`None` for a boundary edge). The two sides
+/// may be one face: the fold edge of a self-folded triangle, which flips skip; its two opposite
+/// angles are the base angles of an isosceles triangle, so it is Delaunay anyway.
 fn interior_weights(
     faces: &[[u32; 3]],
     face_edges: &[[u32; 3]],
@@ -34,7 +36,7 @@ fn interior_weights(
         }
     }
     assert_eq!(faces.len(), face_edges.len());
-    weights.iter().zip(&sides).map(|(&w, s)| (s.len() == 2 && s[0] != s[1]).then_some(w)).collect()
+    weights.iter().zip(&sides).map(|(&w, s)| (s.len() == 2).then_some(w)).collect()
 }
 
 fn setup(mesh: &Mesh) -> (EdgeTopology, Vec<f64>) {
