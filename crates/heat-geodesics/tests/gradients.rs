@@ -1,0 +1,81 @@
+//! End-to-end VJP of the distances against central finite differences (f64), in plain and
+//! robust mode, with both time-step modes, symmetrization, ε > 0 and a source subset.
+
+mod common;
+
+use common::{Mesh, Random, icosphere, jitter};
+use heat_geodesics::{HeatGeodesicSolver, HeatOptions, Sources, TimeStep};
+
+/// Relative error ‖g − g_fd‖ / ‖g‖ of the VJP of `L = ⟨D̄, D(x)⟩` over every coordinate.
+fn vjp_error(mesh: &Mesh, options: HeatOptions, sources: Sources, seed: u64) -> (f64, usize) {
+    let n = mesh.positions.len();
+    let mut solver = HeatGeodesicSolver::new(n, &mesh.faces, options).unwrap();
+    let (distances, state) = solver.forward(&mesh.positions, &sources).unwrap();
+    let flips = solver.num_flips();
+    let mut random = Random(seed);
+    let bar: Vec<f64> = distances.values.iter().map(|_| random.symmetric()).collect();
+    let gradient = state.vjp(&bar).unwrap();
+    let loss = |solver: &mut HeatGeodesicSolver, positions: &[[f64; 3]]| -> f64 {
+        let d = solver.distances(positions, &sources).unwrap();
+        d.values.iter().zip(&bar).map(|(a, b)| a * b).sum()
+    };
+    // A step where truncation (∝ h²) and round-off (∝ 1e-16/h) errors are both ~1e-10.
+    let step = 1e-5;
+    let (mut error, mut norm) = (0.0, 0.0);
+    for v in 0..n {
+        for c in 0..3 {
+            let mut plus = mesh.positions.clone();
+            plus[v][c] += step;
+            let mut minus = mesh.positions.clone();
+            minus[v][c] -= step;
+            let fd = (loss(&mut solver, &plus) - loss(&mut solver, &minus)) / (2.0 * step);
+            error += (fd - gradient.positions[v][c]).powi(2);
+            norm += gradient.positions[v][c].powi(2);
+        }
+    }
+    println!("relative error {:e}, |g| {:e}, flips {flips}", (error / norm).sqrt(), norm.sqrt());
+    ((error / norm).sqrt(), flips)
+}
+
+fn sphere(level: usize, seed: u64, amount: f64) -> Mesh {
+    jitter(&icosphere(level), amount, &mut Random(seed))
+}
+
+#[test]
+fn plain_mode_matches_finite_differences() {
+    let mesh = sphere(1, 1, 0.05);
+    let options = HeatOptions { robust: false, ..Default::default() };
+    let (error, _) = vjp_error(&mesh, options, Sources::All, 2);
+    assert!(error <= 1e-5, "relative error {error:e}");
+}
+
+#[test]
+fn robust_mode_with_flips_matches_finite_differences() {
+    // Strong jitter makes obtuse triangles, so the intrinsic Delaunay step flips edges.
+    let mesh = sphere(1, 3, 0.15);
+    let (error, flips) = vjp_error(&mesh, HeatOptions::default(), Sources::All, 4);
+    assert!(flips > 0, "the test mesh must need flips");
+    assert!(error <= 1e-5, "relative error {error:e} with {flips} flips");
+}
+
+#[test]
+fn absolute_time_symmetrized_and_smoothed_variants_match_finite_differences() {
+    let mesh = sphere(1, 5, 0.1);
+    let variants = [
+        HeatOptions { time_step: TimeStep::Absolute(0.05), ..Default::default() },
+        HeatOptions { symmetrize: true, chunk_columns: 5, ..Default::default() },
+        HeatOptions { epsilon: 1e-2, robust: false, time_step: TimeStep::Coefficient(3.0), ..Default::default() },
+    ];
+    for (i, options) in variants.into_iter().enumerate() {
+        let (error, _) = vjp_error(&mesh, options.clone(), Sources::All, 10 + i as u64);
+        assert!(error <= 1e-5, "{options:?}: relative error {error:e}");
+    }
+}
+
+#[test]
+fn source_subset_matches_finite_differences() {
+    let mesh = sphere(1, 7, 0.1);
+    let sources = Sources::Vertices(vec![3, 17, 3, 40]);
+    let (error, _) = vjp_error(&mesh, HeatOptions::default(), sources, 8);
+    assert!(error <= 1e-5, "relative error {error:e}");
+}
