@@ -1,0 +1,69 @@
+//! Measures the procedural family: template size and triangle quality, and how much geodesic
+//! distances change between poses of one style (small) and between styles in one pose (large).
+//!
+//! `cargo run --release -p limp-data --example procedural_isometry -- [target_vertices] [styles] [poses] [style_low] [style_high]`
+//!
+//! Geodesic distances here are shortest paths along mesh edges (Dijkstra), a proxy for surface
+//! geodesics; the change is `Σ|a − b| / Σ a` over all (source, vertex) pairs from 128 sources.
+
+use limp_data::{
+    ProceduralFamily, ProceduralOptions, TemplateOptions, edge_graph_distances,
+    mean_relative_change,
+};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let arguments: Vec<f64> =
+        std::env::args().skip(1).map(|a| a.parse()).collect::<Result<_, _>>()?;
+    let defaults = ProceduralOptions::default();
+    let target_vertices = arguments.first().map_or(2000, |&a| a as usize);
+    let num_styles = arguments.get(1).map_or(4, |&a| a as usize);
+    let num_poses = arguments.get(2).map_or(4, |&a| a as usize);
+    let options = ProceduralOptions {
+        template: TemplateOptions { target_vertices, ..TemplateOptions::default() },
+        style_low: arguments.get(3).copied().unwrap_or(defaults.style_low),
+        style_high: arguments.get(4).copied().unwrap_or(defaults.style_high),
+        ..defaults
+    };
+    let start = std::time::Instant::now();
+    let family = ProceduralFamily::new(&options.template)?;
+    println!("template built in {:.2} s: {:?}", start.elapsed().as_secs_f64(), family.stats());
+
+    let n = family.template().num_vertices();
+    let sources: Vec<u32> = (0..128).map(|i| (i * n / 128) as u32).collect();
+    let distances = |s: usize, p: usize| -> Result<Vec<f64>, Box<dyn std::error::Error>> {
+        let mesh = family.shape(&options.style(s), &options.pose(p))?;
+        Ok(edge_graph_distances(&mesh.positions, &mesh.faces, &sources))
+    };
+    let mut table = vec![vec![Vec::new(); num_poses]; num_styles];
+    for s in 0..num_styles {
+        for p in 0..num_poses {
+            table[s][p] = distances(s, p)?;
+        }
+    }
+    let (mut same_style, mut same_pose) = (Vec::new(), Vec::new());
+    for s in 0..num_styles {
+        for p in 0..num_poses {
+            for q in p + 1..num_poses {
+                same_style.push(mean_relative_change(&table[s][p], &table[s][q]));
+            }
+            for t in s + 1..num_styles {
+                same_pose.push(mean_relative_change(&table[s][p], &table[t][p]));
+            }
+        }
+    }
+    let summary = |values: &[f64]| {
+        let mean = values.iter().sum::<f64>() / values.len() as f64;
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = values.iter().copied().fold(0.0, f64::max);
+        format!(
+            "mean {:.2} %, min {:.2} %, max {:.2} % over {} pairs",
+            100.0 * mean,
+            100.0 * min,
+            100.0 * max,
+            values.len()
+        )
+    };
+    println!("same style, two poses: {}", summary(&same_style));
+    println!("two styles, same pose: {}", summary(&same_pose));
+    Ok(())
+}

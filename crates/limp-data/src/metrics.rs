@@ -1,0 +1,208 @@
+//! Metric computers for the target cache: Euclidean distances, and shortest paths along mesh
+//! edges (Dijkstra), a cheap proxy for geodesic distances that overestimates them by a few
+//! percent on irregular triangulations.
+
+use crate::cache::MetricComputer;
+use limp_mesh::TriMesh;
+use rayon::prelude::*;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// `D_ij = |x_i − x_j|`, all pairs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct EuclideanDistances;
+
+impl MetricComputer for EuclideanDistances {
+    fn name(&self) -> &str {
+        "euclidean"
+    }
+
+    fn fingerprint(&self) -> String {
+        "euclidean v1".into()
+    }
+
+    fn compute(&self, mesh: &TriMesh) -> Result<Vec<f64>, String> {
+        Ok(euclidean_distances(&mesh.positions))
+    }
+}
+
+/// All-pairs Euclidean distances of a point set, `#V × #V` row-major.
+pub fn euclidean_distances(positions: &[[f64; 3]]) -> Vec<f64> {
+    let n = positions.len();
+    let mut values = vec![0.0; n * n];
+    values.par_chunks_mut(n.max(1)).enumerate().for_each(|(row, out)| {
+        for (col, value) in out.iter_mut().enumerate() {
+            *value = distance(positions[row], positions[col]);
+        }
+    });
+    values
+}
+
+/// Shortest-path distances along the edges of the mesh, all pairs: a proxy for geodesic
+/// distances (exact on the edge graph, longer than the surface geodesic by the zig-zag of
+/// paths along edges).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct EdgeGraphDistances;
+
+impl MetricComputer for EdgeGraphDistances {
+    fn name(&self) -> &str {
+        "edge-graph"
+    }
+
+    fn fingerprint(&self) -> String {
+        "edge-graph dijkstra v1".into()
+    }
+
+    fn compute(&self, mesh: &TriMesh) -> Result<Vec<f64>, String> {
+        let sources: Vec<u32> = (0..mesh.num_vertices() as u32).collect();
+        let values = edge_graph_distances(&mesh.positions, &mesh.faces, &sources);
+        if let Some(index) = values.iter().position(|value| value.is_infinite()) {
+            let n = mesh.num_vertices();
+            return Err(format!(
+                "vertex {} cannot be reached from vertex {} (the mesh is not connected)",
+                index % n,
+                index / n
+            ));
+        }
+        Ok(values)
+    }
+}
+
+/// Edge-graph shortest-path distances from each source, `#sources × #V` row-major; an
+/// unreachable vertex reads `f64::INFINITY`.
+pub fn edge_graph_distances(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    sources: &[u32],
+) -> Vec<f64> {
+    let n = positions.len();
+    let adjacency = vertex_adjacency(n, faces);
+    let mut values = vec![f64::INFINITY; sources.len() * n];
+    values.par_chunks_mut(n.max(1)).zip(sources).for_each(|(row, &source)| {
+        dijkstra(positions, &adjacency, source as usize, row);
+    });
+    values
+}
+
+/// Neighbours of each vertex (each undirected edge once per endpoint).
+fn vertex_adjacency(num_vertices: usize, faces: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    let mut adjacency = vec![Vec::new(); num_vertices];
+    for face in faces {
+        for corner in 0..3 {
+            let (a, b) = (face[corner], face[(corner + 1) % 3]);
+            adjacency[a as usize].push(b);
+            adjacency[b as usize].push(a);
+        }
+    }
+    for neighbours in &mut adjacency {
+        neighbours.sort_unstable();
+        neighbours.dedup();
+    }
+    adjacency
+}
+
+#[derive(PartialEq)]
+struct Candidate {
+    distance: f64,
+    vertex: usize,
+}
+
+impl Eq for Candidate {}
+
+impl Ord for Candidate {
+    fn cmp(&self, other: &Self) -> Ordering {
+        // Reversed: BinaryHeap is a max-heap and we pop the nearest vertex first.
+        other.distance.total_cmp(&self.distance).then(other.vertex.cmp(&self.vertex))
+    }
+}
+
+impl PartialOrd for Candidate {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+fn dijkstra(positions: &[[f64; 3]], adjacency: &[Vec<u32>], source: usize, out: &mut [f64]) {
+    out.fill(f64::INFINITY);
+    out[source] = 0.0;
+    let mut heap = BinaryHeap::new();
+    heap.push(Candidate { distance: 0.0, vertex: source });
+    while let Some(Candidate { distance: settled, vertex }) = heap.pop() {
+        if settled > out[vertex] {
+            continue;
+        }
+        for &neighbour in &adjacency[vertex] {
+            let neighbour = neighbour as usize;
+            let candidate = settled + self::distance(positions[vertex], positions[neighbour]);
+            if candidate < out[neighbour] {
+                out[neighbour] = candidate;
+                heap.push(Candidate { distance: candidate, vertex: neighbour });
+            }
+        }
+    }
+}
+
+pub(crate) fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 3×3 grid of unit squares, split along one diagonal: shortest paths are known by hand.
+    fn grid() -> TriMesh {
+        let mut positions = Vec::new();
+        for y in 0..4 {
+            for x in 0..4 {
+                positions.push([f64::from(x), f64::from(y), 0.0]);
+            }
+        }
+        let mut faces = Vec::new();
+        for y in 0..3u32 {
+            for x in 0..3u32 {
+                let corner = y * 4 + x;
+                faces.push([corner, corner + 1, corner + 5]);
+                faces.push([corner, corner + 5, corner + 4]);
+            }
+        }
+        TriMesh::new(positions, faces)
+    }
+
+    #[test]
+    fn dijkstra_follows_edges_and_diagonals() {
+        let mesh = grid();
+        let values = EdgeGraphDistances.compute(&mesh).unwrap();
+        let n = mesh.num_vertices();
+        // Corner 0 to corner 15 along three diagonals; to corner 3 along three unit edges.
+        assert!((values[15] - 3.0 * 2f64.sqrt()).abs() < 1e-12);
+        assert!((values[3] - 3.0).abs() < 1e-12);
+        // Corner 3 to corner 12: the diagonals point the other way, so 6 unit steps.
+        assert!((values[3 * n + 12] - 6.0).abs() < 1e-12);
+        for row in 0..n {
+            for col in 0..n {
+                assert!((values[row * n + col] - values[col * n + row]).abs() < 1e-12);
+                assert!(
+                    values[row * n + col]
+                        >= distance(mesh.positions[row], mesh.positions[col]) - 1e-12
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn disconnected_meshes_are_an_error_naming_the_vertices() {
+        let mut mesh = grid();
+        mesh.positions.push([9.0, 9.0, 9.0]);
+        let error = EdgeGraphDistances.compute(&mesh).unwrap_err();
+        assert!(error.contains("vertex 16"), "{error}");
+    }
+
+    #[test]
+    fn euclidean_is_the_definition() {
+        let mesh = grid();
+        let values = EuclideanDistances.compute(&mesh).unwrap();
+        assert_eq!(values[15], 18f64.sqrt());
+        assert_eq!(values[16 * 5 + 5], 0.0);
+    }
+}
