@@ -209,7 +209,8 @@ pub fn corner_lengths_from_positions_vjp(
 pub fn validate_corner_lengths(corner_lengths: &[[f64; 3]]) -> Result<(), CalculusError> {
     for (f, &l) in corner_lengths.iter().enumerate() {
         let positive = l.iter().all(|x| x.is_finite() && *x > 0.0);
-        if !positive || !(triangle_area(l) > 0.0) {
+        // The area is never NaN for finite positive lengths (Kahan's product is clamped).
+        if !positive || triangle_area(l) <= 0.0 {
             return Err(CalculusError::DegenerateFace { face: f });
         }
     }
