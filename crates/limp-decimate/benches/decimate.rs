@@ -1,0 +1,2 @@
+//! Criterion benches of decimation (filled in below).
+fn main() {}

@@ -1,0 +1,91 @@
+//! Small vector helpers and per-triangle measures (normals, extreme angles) used by the guards.
+
+pub(crate) type Point = [f64; 3];
+
+#[inline]
+pub(crate) fn sub(a: Point, b: Point) -> Point {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[inline]
+pub(crate) fn dot(a: Point, b: Point) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline]
+pub(crate) fn cross(a: Point, b: Point) -> Point {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+#[inline]
+pub(crate) fn norm_squared(a: Point) -> f64 {
+    dot(a, a)
+}
+
+/// Twice-area normal of the triangle (p0, p1, p2), counter-clockwise orientation.
+#[inline]
+pub(crate) fn triangle_normal(p0: Point, p1: Point, p2: Point) -> Point {
+    cross(sub(p1, p0), sub(p2, p0))
+}
+
+/// Cosines of the largest and of the smallest angle of a triangle, from its three points.
+///
+/// The largest angle is opposite the longest side (law of cosines). A degenerate triangle
+/// (a zero-length side) reports the cosines of a 180° and a 0° angle, the worst possible.
+#[inline]
+pub(crate) fn extreme_angle_cosines(p0: Point, p1: Point, p2: Point) -> (f64, f64) {
+    let mut s = [
+        norm_squared(sub(p1, p2)), // opposite corner 0
+        norm_squared(sub(p2, p0)), // opposite corner 1
+        norm_squared(sub(p0, p1)), // opposite corner 2
+    ];
+    // Sort the squared sides ascending: s[0] shortest, s[2] longest.
+    if s[0] > s[1] {
+        s.swap(0, 1);
+    }
+    if s[1] > s[2] {
+        s.swap(1, 2);
+    }
+    if s[0] > s[1] {
+        s.swap(0, 1);
+    }
+    if s[0] <= 0.0 {
+        return (-1.0, 1.0);
+    }
+    let cos_max = (s[0] + s[1] - s[2]) / (2.0 * (s[0] * s[1]).sqrt());
+    let cos_min = (s[1] + s[2] - s[0]) / (2.0 * (s[1] * s[2]).sqrt());
+    (cos_max.clamp(-1.0, 1.0), cos_min.clamp(-1.0, 1.0))
+}
+
+/// Angle (radians) at `apex` of the triangle (apex, p, q).
+#[inline]
+pub(crate) fn corner_angle(apex: Point, p: Point, q: Point) -> f64 {
+    let u = sub(p, apex);
+    let v = sub(q, apex);
+    // atan2 of |u×v| and u·v is accurate for angles near 0 and near π, unlike acos.
+    norm_squared(cross(u, v)).sqrt().atan2(dot(u, v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn right_isoceles_triangle_has_a_90_and_a_45_degree_angle() {
+        let (cos_max, cos_min) = extreme_angle_cosines([0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        assert!(cos_max.abs() < 1e-12);
+        assert!((cos_min - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn corner_angle_matches_the_definition() {
+        let angle = corner_angle([0.0; 3], [1.0, 0.0, 0.0], [0.5, 0.5 * 3f64.sqrt(), 0.0]);
+        assert!((angle - std::f64::consts::FRAC_PI_3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn degenerate_triangle_reports_the_worst_angles() {
+        let (cos_max, cos_min) = extreme_angle_cosines([0.0; 3], [0.0; 3], [1.0, 0.0, 0.0]);
+        assert_eq!((cos_max, cos_min), (-1.0, 1.0));
+    }
+}
