@@ -3,8 +3,8 @@
 
 use crate::sampling::mix_seed;
 use crate::terms::{
-    ShapeTargets, TermOptions, TermOutput, disent_extrinsic, disent_intrinsic, interpolation_geodesic,
-    interpolation_local_euclidean, reconstruction,
+    ShapeTargets, TermOptions, TermOutput, disent_extrinsic, disent_intrinsic,
+    interpolation_geodesic, interpolation_local_euclidean, reconstruction,
 };
 use crate::{LossError, Metric, Reduction};
 use rayon::prelude::*;
@@ -114,7 +114,10 @@ impl LossOptions {
             if !(weight.is_finite() && weight >= 0.0) {
                 return Err(LossError::InvalidOption {
                     name: "weights",
-                    reason: format!("weight of {} is {weight}, not a finite value >= 0", kind.name()),
+                    reason: format!(
+                        "weight of {} is {weight}, not a finite value >= 0",
+                        kind.name()
+                    ),
                 });
             }
         }
@@ -257,14 +260,17 @@ impl LossEvaluator {
                 let shape_seed = mix_seed(seed, index as u64);
                 let positions = shape.positions;
                 let mut outputs = Vec::with_capacity(2);
-                let mut run = |kind: TermKind, compute: &dyn Fn() -> Result<TermOutput, LossError>| {
-                    if weights.get(kind) > 0.0 {
-                        outputs.push((kind, compute()));
-                    }
-                };
+                let mut run =
+                    |kind: TermKind, compute: &dyn Fn() -> Result<TermOutput, LossError>| {
+                        if weights.get(kind) > 0.0 {
+                            outputs.push((kind, compute()));
+                        }
+                    };
                 match shape.request {
                     TermRequest::Reconstruction { target } => {
-                        run(TermKind::Reconstruction, &|| reconstruction(positions, &target, options));
+                        run(TermKind::Reconstruction, &|| {
+                            reconstruction(positions, &target, options)
+                        });
                     }
                     TermRequest::Interpolation { first, second, alpha } => {
                         run(TermKind::InterpolationGeodesic, &|| {
@@ -279,15 +285,25 @@ impl LossEvaluator {
                             )
                         });
                         run(TermKind::InterpolationLocalEuclidean, &|| {
-                            interpolation_local_euclidean(positions, &first, &second, alpha, options)
+                            interpolation_local_euclidean(
+                                positions, &first, &second, alpha, options,
+                            )
                         });
                     }
                     TermRequest::DisentIntrinsic { target } => {
-                        run(TermKind::DisentIntrinsic, &|| disent_intrinsic(positions, &target, options));
+                        run(TermKind::DisentIntrinsic, &|| {
+                            disent_intrinsic(positions, &target, options)
+                        });
                     }
                     TermRequest::DisentExtrinsic { target } => {
                         run(TermKind::DisentExtrinsic, &|| {
-                            disent_extrinsic(self.geodesic.as_ref(), positions, &target, options, shape_seed)
+                            disent_extrinsic(
+                                self.geodesic.as_ref(),
+                                positions,
+                                &target,
+                                options,
+                                shape_seed,
+                            )
                         });
                     }
                 }
@@ -318,7 +334,8 @@ impl LossEvaluator {
                 }
             }
         }
-        let total = TermKind::ALL.iter().map(|&kind| weights.get(kind) * terms[kind.index()].value).sum();
+        let total =
+            TermKind::ALL.iter().map(|&kind| weights.get(kind) * terms[kind.index()].value).sum();
 
         // === Assemble one weighted gradient per shape
         let mut skipped = Vec::new();

@@ -15,7 +15,9 @@ pub enum LossError {
         vertex: usize,
     },
     /// A dense target matrix does not hold `num_vertices²` entries.
-    #[error("target matrix has {found} entries, expected {expected} ({num_vertices} x {num_vertices})")]
+    #[error(
+        "target matrix has {found} entries, expected {expected} ({num_vertices} x {num_vertices})"
+    )]
     TargetSize {
         /// `num_vertices²`.
         expected: usize,
@@ -48,7 +50,9 @@ pub enum LossError {
     },
     /// The metric produced a non-finite distance (for example on a self-intersecting or
     /// collapsed decoded surface).
-    #[error("metric `{metric}` gave a non-finite distance from vertex {source_vertex} to vertex {vertex}")]
+    #[error(
+        "metric `{metric}` gave a non-finite distance from vertex {source_vertex} to vertex {vertex}"
+    )]
     NonFiniteDistance {
         /// Name of the metric.
         metric: &'static str,

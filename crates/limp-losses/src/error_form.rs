@@ -41,7 +41,10 @@ impl ErrorForm {
     pub fn validate(&self) -> Result<(), LossError> {
         match *self {
             Self::Relative { eta } if !(eta.is_finite() && eta >= 0.0) => {
-                Err(LossError::InvalidOption { name: "eta", reason: format!("{eta} is not a finite value >= 0") })
+                Err(LossError::InvalidOption {
+                    name: "eta",
+                    reason: format!("{eta} is not a finite value >= 0"),
+                })
             }
             _ => Ok(()),
         }
@@ -101,20 +104,27 @@ mod tests {
 
     #[test]
     fn derivatives_match_central_differences() {
-        let forms = [ErrorForm::relative(), ErrorForm::Absolute, ErrorForm::AbsoluteSquaredDistances];
+        let forms =
+            [ErrorForm::relative(), ErrorForm::Absolute, ErrorForm::AbsoluteSquaredDistances];
         let step = 1e-6;
         for form in forms {
             for &(a, b) in &[(1.0, 0.3), (0.7, 2.0), (2.0, 2.0), (0.01, 0.02)] {
-                let numeric = (form.pair_error(a, b + step).0 - form.pair_error(a, b - step).0) / (2.0 * step);
+                let numeric = (form.pair_error(a, b + step).0 - form.pair_error(a, b - step).0)
+                    / (2.0 * step);
                 let analytic = form.pair_error(a, b).1;
-                assert!((numeric - analytic).abs() <= 1e-6 * (1.0 + analytic.abs()), "{form:?} at {a}, {b}");
+                assert!(
+                    (numeric - analytic).abs() <= 1e-6 * (1.0 + analytic.abs()),
+                    "{form:?} at {a}, {b}"
+                );
             }
         }
     }
 
     #[test]
     fn zero_error_at_the_target() {
-        for form in [ErrorForm::relative(), ErrorForm::Absolute, ErrorForm::AbsoluteSquaredDistances] {
+        for form in
+            [ErrorForm::relative(), ErrorForm::Absolute, ErrorForm::AbsoluteSquaredDistances]
+        {
             assert_eq!(form.pair_error(1.25, 1.25), (0.0, 0.0));
         }
     }

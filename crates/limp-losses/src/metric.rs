@@ -1,7 +1,7 @@
 //! The [`Metric`] trait (distances of a decoded point set and their vector–Jacobian product)
 //! and its Euclidean implementations.
 
-use crate::target::{LocalMask, Target, distance};
+use crate::target::{LocalMask, PreparedMask, PreparedTarget, Target, coordinates, distance};
 use crate::{ErrorForm, LossError};
 use rayon::prelude::*;
 
@@ -64,40 +64,105 @@ pub trait RowObjective: Sync {
 
 /// The objective of every term of this crate: `error(T_ab, D_ab)` summed over the pairs
 /// `(a, b)`, `a ≠ b`, of the mask (all pairs without one), where `T` is the target.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug)]
 pub struct PairObjective<'a> {
-    /// The target matrix `T`.
-    pub target: Target<'a>,
-    /// The pairs that count; `None` for all off-diagonal pairs.
-    pub mask: Option<LocalMask<'a>>,
-    /// The error of one pair.
-    pub form: ErrorForm,
+    target: PreparedTarget<'a>,
+    mask: Option<PreparedMask<'a>>,
+    form: ErrorForm,
+}
+
+impl<'a> PairObjective<'a> {
+    /// The objective of `target` over the pairs of `mask` (all off-diagonal pairs for `None`).
+    pub fn new(target: &Target<'a>, mask: Option<&LocalMask<'a>>, form: ErrorForm) -> Self {
+        Self { target: PreparedTarget::new(target), mask: mask.map(PreparedMask::new), form }
+    }
+}
+
+thread_local! {
+    /// Row buffers of [`PairObjective::row`], reused across rows and calls on each thread.
+    static ROW_BUFFERS: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 impl RowObjective for PairObjective<'_> {
     fn row(&self, source: usize, distances: &[f64], distances_bar: &mut [f64]) -> PairSum {
-        let n = distances.len();
-        let mut target_row = vec![0.0; n];
-        self.target.fill_row(source, &mut target_row);
-        let mut included = vec![true; n];
-        if let Some(mask) = &self.mask {
-            let mut scratch = vec![0.0; n];
-            mask.fill_row(source, &mut included, &mut scratch);
+        match &self.mask {
+            Some(mask) => self.masked_row(mask, source, distances, distances_bar),
+            None => self.full_row(source, distances, distances_bar),
         }
-        included[source] = false;
-        let mut sum = PairSum::default();
-        for b in 0..n {
-            if included[b] {
-                let (error, derivative) = self.form.pair_error(target_row[b], distances[b]);
-                sum.value += error;
-                sum.pairs += 1;
-                distances_bar[b] = derivative;
-            } else {
-                distances_bar[b] = 0.0;
-            }
-        }
-        sum
     }
+}
+
+impl PairObjective<'_> {
+    /// Every off-diagonal pair: whole-row loops, branch-free so that they vectorize.
+    fn full_row(&self, source: usize, distances: &[f64], distances_bar: &mut [f64]) -> PairSum {
+        let n = distances.len();
+        ROW_BUFFERS.with_borrow_mut(|buffers| {
+            buffers.resize(2 * n, 0.0);
+            let (target, errors) = buffers.split_at_mut(n);
+            self.target.fill_row(source, target);
+            let rows = errors.iter_mut().zip(distances_bar.iter_mut()).zip(distances).zip(&*target);
+            rows.for_each(|(((e, bar), &d), &t)| (*e, *bar) = self.form.pair_error(t, d));
+            errors[source] = 0.0;
+            distances_bar[source] = 0.0;
+            PairSum { value: sum_lanes(errors), pairs: n.saturating_sub(1) }
+        })
+    }
+
+    /// A local mask keeps a few percent of the pairs: find them from the mask's target row,
+    /// then read the target and evaluate errors at those columns only.
+    fn masked_row(
+        &self,
+        mask: &PreparedMask<'_>,
+        source: usize,
+        distances: &[f64],
+        distances_bar: &mut [f64],
+    ) -> PairSum {
+        let n = distances.len();
+        ROW_BUFFERS.with_borrow_mut(|buffers| {
+            buffers.resize(2 * n, 0.0);
+            let (weights, scratch) = buffers.split_at_mut(n);
+            mask.fill_weights(source, weights, scratch);
+            distances_bar.fill(0.0);
+            let mut sum = PairSum::default();
+            for b in 0..n {
+                if weights[b] != 0.0 {
+                    let (error, derivative) =
+                        self.form.pair_error(self.target.get(source, b), distances[b]);
+                    sum.value += error;
+                    sum.pairs += 1;
+                    distances_bar[b] = derivative;
+                }
+            }
+            sum
+        })
+    }
+}
+
+/// `Σ values` with four running sums, so the loop vectorizes despite strict float semantics.
+pub(crate) fn sum_lanes(values: &[f64]) -> f64 {
+    let mut lanes = [0.0; 4];
+    let chunks = values.chunks_exact(4);
+    let tail: f64 = chunks.remainder().iter().sum();
+    for chunk in chunks {
+        for k in 0..4 {
+            lanes[k] += chunk[k];
+        }
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail
+}
+
+/// `Σ a_i·b_i` with four running sums.
+fn dot_lanes(a: &[f64], b: &[f64]) -> f64 {
+    let mut lanes = [0.0; 4];
+    let chunks = a.chunks_exact(4).zip(b.chunks_exact(4));
+    let start = a.len() - a.len() % 4;
+    let tail: f64 = a[start..].iter().zip(&b[start..]).map(|(x, y)| x * y).sum();
+    for (x, y) in chunks {
+        for k in 0..4 {
+            lanes[k] += x[k] * y[k];
+        }
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail
 }
 
 /// What [`Metric::forward`] returns: the distances and what is needed to pull a gradient back.
@@ -110,7 +175,9 @@ pub struct MetricForward<'a> {
 
 impl std::fmt::Debug for MetricForward<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("MetricForward").field("distances", &self.distances.len()).finish_non_exhaustive()
+        f.debug_struct("MetricForward")
+            .field("distances", &self.distances.len())
+            .finish_non_exhaustive()
     }
 }
 
@@ -123,7 +190,11 @@ impl<'a> MetricForward<'a> {
     /// `x̄ = (∂D/∂x)ᵀ D̄`: the gradient with respect to the positions of a scalar whose gradient
     /// with respect to the distances is `distances_bar` (same layout as `distances`).
     pub fn vjp(&self, distances_bar: &[f64]) -> Result<Vec<[f64; 3]>, LossError> {
-        assert_eq!(distances_bar.len(), self.distances.len(), "distances_bar must match the distances");
+        assert_eq!(
+            distances_bar.len(),
+            self.distances.len(),
+            "distances_bar must match the distances"
+        );
         self.tape.vjp(distances_bar)
     }
 }
@@ -272,46 +343,51 @@ const MIN_ROWS_PER_TASK: usize = 16;
 const MAX_TASKS: usize = 64;
 
 /// The fused Euclidean pass: for each row, compute the distances, let `row_bar(row, source,
-/// distances, bar)` turn them into `∂/∂distance`, and pull that back to the positions at once. Rows are split into a fixed
-/// number of tasks (it depends on the row count only) and the partial results are added in
-/// task order, so the result does not depend on the thread count or on scheduling.
-fn euclidean_rows<F>(positions: &[[f64; 3]], rows: &SourceRows, row_bar: F) -> (PairSum, Vec<[f64; 3]>)
+/// distances, bar)` turn them into `∂/∂distance`, and pull that back to the positions at once.
+/// Coordinates are laid out as three arrays so that the per-row loops vectorize. Rows are split
+/// into a fixed number of tasks (it depends on the row count only) and the partial results are
+/// added in task order, so the result does not depend on the thread count or on scheduling.
+fn euclidean_rows<F>(
+    positions: &[[f64; 3]],
+    rows: &SourceRows,
+    row_bar: F,
+) -> (PairSum, Vec<[f64; 3]>)
 where
     F: Fn(usize, usize, &[f64], &mut [f64]) -> PairSum + Sync,
 {
     let n = positions.len();
+    let [x, y, z] = coordinates(positions);
     let num_rows = rows.len(n);
     let rows_per_task = MIN_ROWS_PER_TASK.max(num_rows.div_ceil(MAX_TASKS));
     let num_tasks = num_rows.div_ceil(rows_per_task);
-    let partials: Vec<(PairSum, Vec<[f64; 3]>)> = (0..num_tasks)
+    let partials: Vec<(PairSum, [Vec<f64>; 3])> = (0..num_tasks)
         .into_par_iter()
         .map(|task| {
-            let mut gradient = vec![[0.0; 3]; n];
+            let mut gradient = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
             let mut distances = vec![0.0; n];
             let mut bar = vec![0.0; n];
             let mut sum = PairSum::default();
             for row in task * rows_per_task..((task + 1) * rows_per_task).min(num_rows) {
                 let a = rows.source(row);
-                let origin = positions[a];
-                for (d, p) in distances.iter_mut().zip(positions) {
-                    *d = distance(&origin, p);
-                }
+                let (ox, oy, oz) = (x[a], y[a], z[a]);
+
+                // === Distances of the row
+                distances.iter_mut().zip(&x).zip(&y).zip(&z).for_each(|(((d, &px), &py), &pz)| {
+                    *d = ((ox - px) * (ox - px) + (oy - py) * (oy - py) + (oz - pz) * (oz - pz))
+                        .sqrt();
+                });
                 sum += row_bar(row, a, &distances, &mut bar);
-                let mut pull = [0.0; 3];
-                for b in 0..n {
-                    if bar[b] == 0.0 || distances[b] == 0.0 {
-                        continue;
-                    }
-                    let scale = bar[b] / distances[b];
-                    let p = positions[b];
-                    let g = [scale * (origin[0] - p[0]), scale * (origin[1] - p[1]), scale * (origin[2] - p[2])];
-                    for c in 0..3 {
-                        pull[c] += g[c];
-                        gradient[b][c] -= g[c];
-                    }
-                }
-                for c in 0..3 {
-                    gradient[a][c] += pull[c];
+
+                // === Pull back: pair (a, b) adds s·(x_a − x_b) to x̄_a and subtracts it from
+                // x̄_b, s = D̄_ab / D_ab (0 for coincident points). `bar` becomes s.
+                bar.iter_mut()
+                    .zip(&distances)
+                    .for_each(|(b, &d)| *b = if d > 0.0 { *b / d } else { 0.0 });
+                let [gx, gy, gz] = &mut gradient;
+                for (g, (&o, p)) in [gx, gy, gz].into_iter().zip([(&ox, &x), (&oy, &y), (&oz, &z)])
+                {
+                    g.iter_mut().zip(&bar).zip(p).for_each(|((g, &s), &q)| *g -= s * (o - q));
+                    g[a] += o * sum_lanes(&bar) - dot_lanes(&bar, p);
                 }
             }
             (sum, gradient)
@@ -321,9 +397,9 @@ where
     let mut gradient = vec![[0.0; 3]; n];
     for (partial_sum, partial_gradient) in partials {
         sum += partial_sum;
-        for (g, p) in gradient.iter_mut().zip(&partial_gradient) {
-            for c in 0..3 {
-                g[c] += p[c];
+        for (c, partial) in partial_gradient.iter().enumerate() {
+            for (g, &p) in gradient.iter_mut().zip(partial) {
+                g[c] += p;
             }
         }
     }

@@ -96,7 +96,7 @@ impl<'a> DistanceTarget<'a> {
 }
 
 fn check_dense_len(len: usize, num_vertices: usize) -> Result<(), LossError> {
-    let expected = num_vertices.checked_mul(num_vertices).unwrap_or(usize::MAX);
+    let expected = num_vertices.saturating_mul(num_vertices);
     if len == expected {
         Ok(())
     } else {
@@ -159,39 +159,145 @@ impl<'a> Target<'a> {
     /// At `alpha = 0` (or 1) the row is exactly the first (second) matrix's row: the other
     /// matrix is not read.
     pub fn fill_row(&self, row: usize, out: &mut [f64]) {
-        out.fill(0.0);
-        match self {
-            Self::Single(target) => target.accumulate_row(row, 1.0, out),
-            Self::Interpolated { first, second, alpha } => {
-                if *alpha != 1.0 {
-                    first.accumulate_row(row, 1.0 - alpha, out);
-                }
-                if *alpha != 0.0 {
-                    second.accumulate_row(row, *alpha, out);
-                }
-            }
-        }
+        PreparedTarget::new(self).fill_row(row, out);
     }
 
     /// The largest off-diagonal entry (rows in parallel); `0` for fewer than two vertices.
     /// NaN entries are ignored here; they surface as a non-finite term value instead.
     pub fn max_off_diagonal(&self) -> f64 {
+        let prepared = PreparedTarget::new(self);
         let n = self.num_vertices();
         (0..n)
             .into_par_iter()
             .map_init(
                 || vec![0.0; n],
                 |row_values, a| {
-                    self.fill_row(a, row_values);
-                    row_values
-                        .iter()
-                        .enumerate()
-                        .filter(|&(b, _)| b != a)
-                        .fold(0.0_f64, |m, (_, &v)| m.max(v))
+                    prepared.fill_row(a, row_values);
+                    row_values[a] = 0.0;
+                    row_values.iter().fold(0.0_f64, |m, &v| m.max(v))
                 },
             )
             .reduce(|| 0.0, f64::max)
     }
+}
+
+/// A [`Target`] laid out for fast rows: Euclidean parts are copied coordinate by coordinate
+/// (structure of arrays), so that every row is a loop the compiler vectorizes.
+#[derive(Debug)]
+pub(crate) struct PreparedTarget<'a> {
+    parts: Vec<(f64, PreparedMatrix<'a>)>,
+    num_vertices: usize,
+}
+
+#[derive(Debug)]
+enum PreparedMatrix<'a> {
+    Dense(&'a [f64]),
+    DenseF32(&'a [f32]),
+    Euclidean([Vec<f64>; 3]),
+}
+
+impl<'a> PreparedTarget<'a> {
+    pub(crate) fn new(target: &Target<'a>) -> Self {
+        let prepare = |matrix: &DistanceTarget<'a>| match *matrix {
+            DistanceTarget::Dense { values, .. } => PreparedMatrix::Dense(values),
+            DistanceTarget::DenseF32 { values, .. } => PreparedMatrix::DenseF32(values),
+            DistanceTarget::Euclidean(positions) => {
+                PreparedMatrix::Euclidean(coordinates(positions))
+            }
+        };
+        let parts = match target {
+            Target::Single(matrix) => vec![(1.0, prepare(matrix))],
+            Target::Interpolated { first, second, alpha } => {
+                // At an endpoint the other matrix is not read at all.
+                let mut parts = Vec::with_capacity(2);
+                if *alpha != 1.0 {
+                    parts.push((1.0 - alpha, prepare(first)));
+                }
+                if *alpha != 0.0 {
+                    parts.push((*alpha, prepare(second)));
+                }
+                parts
+            }
+        };
+        Self { parts, num_vertices: target.num_vertices() }
+    }
+
+    /// Writes row `row` into `out` (`n` entries).
+    pub(crate) fn fill_row(&self, row: usize, out: &mut [f64]) {
+        let n = self.num_vertices;
+        assert_eq!(out.len(), n, "target row buffer must have one entry per vertex");
+        for (index, (weight, matrix)) in self.parts.iter().enumerate() {
+            let weight = *weight;
+            // The first part overwrites, so a single target is copied exactly.
+            let first = index == 0;
+            match matrix {
+                PreparedMatrix::Dense(values) => {
+                    let values = &values[row * n..(row + 1) * n];
+                    if first && weight == 1.0 {
+                        out.copy_from_slice(values);
+                    } else if first {
+                        out.iter_mut().zip(values).for_each(|(o, &v)| *o = weight * v);
+                    } else {
+                        out.iter_mut().zip(values).for_each(|(o, &v)| *o += weight * v);
+                    }
+                }
+                PreparedMatrix::DenseF32(values) => {
+                    let values = &values[row * n..(row + 1) * n];
+                    if first {
+                        out.iter_mut().zip(values).for_each(|(o, &v)| *o = weight * f64::from(v));
+                    } else {
+                        out.iter_mut().zip(values).for_each(|(o, &v)| *o += weight * f64::from(v));
+                    }
+                }
+                PreparedMatrix::Euclidean([x, y, z]) => {
+                    let (ox, oy, oz) = (x[row], y[row], z[row]);
+                    let rows = out.iter_mut().zip(x).zip(y).zip(z);
+                    if first {
+                        rows.for_each(|(((o, &x), &y), &z)| {
+                            *o = weight
+                                * ((ox - x) * (ox - x) + (oy - y) * (oy - y) + (oz - z) * (oz - z))
+                                    .sqrt()
+                        });
+                    } else {
+                        rows.for_each(|(((o, &x), &y), &z)| {
+                            *o += weight
+                                * ((ox - x) * (ox - x) + (oy - y) * (oy - y) + (oz - z) * (oz - z))
+                                    .sqrt()
+                        });
+                    }
+                }
+            }
+        }
+        if self.parts.is_empty() {
+            out.fill(0.0);
+        }
+    }
+}
+
+impl PreparedTarget<'_> {
+    /// The entry at row `row`, column `column`.
+    pub(crate) fn get(&self, row: usize, column: usize) -> f64 {
+        let n = self.num_vertices;
+        self.parts
+            .iter()
+            .map(|(weight, matrix)| {
+                weight
+                    * match matrix {
+                        PreparedMatrix::Dense(values) => values[row * n + column],
+                        PreparedMatrix::DenseF32(values) => f64::from(values[row * n + column]),
+                        PreparedMatrix::Euclidean([x, y, z]) => {
+                            let d = [x[row] - x[column], y[row] - y[column], z[row] - z[column]];
+                            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+                        }
+                    }
+            })
+            .sum()
+    }
+}
+
+/// The coordinates of `positions` as three arrays.
+pub(crate) fn coordinates(positions: &[[f64; 3]]) -> [Vec<f64>; 3] {
+    [0, 1, 2].map(|c| positions.iter().map(|p| p[c]).collect())
 }
 
 /// The pairs of a *local* metric: `(a, b)`, `a ≠ b`, whose **target** geodesic distance is
@@ -243,27 +349,45 @@ impl<'a> LocalMask<'a> {
         row[b] < self.threshold
     }
 
-    /// Writes `true` where the pair `(row, b)` is included. `scratch` receives the target row.
-    pub fn fill_row(&self, row: usize, included: &mut [bool], scratch: &mut [f64]) {
-        self.geodesic.fill_row(row, scratch);
-        for (b, (flag, &g)) in included.iter_mut().zip(scratch.iter()).enumerate() {
-            *flag = b != row && g < self.threshold;
-        }
-    }
-
     /// The number of ordered pairs `(a, b)` in the mask.
     pub fn count_pairs(&self) -> usize {
+        let prepared = PreparedMask::new(self);
         let n = self.num_vertices();
         (0..n)
             .into_par_iter()
             .map_init(
-                || (vec![false; n], vec![0.0; n]),
-                |(included, scratch), a| {
-                    self.fill_row(a, included, scratch);
-                    included.iter().filter(|&&f| f).count()
+                || (vec![0.0; n], vec![0.0; n]),
+                |(weights, scratch), a| {
+                    prepared.fill_weights(a, weights, scratch);
+                    weights.iter().filter(|&&w| w != 0.0).count()
                 },
             )
             .sum()
+    }
+}
+
+/// A [`LocalMask`] with its target prepared for fast rows.
+#[derive(Debug)]
+pub(crate) struct PreparedMask<'a> {
+    geodesic: PreparedTarget<'a>,
+    threshold: f64,
+}
+
+impl<'a> PreparedMask<'a> {
+    pub(crate) fn new(mask: &LocalMask<'a>) -> Self {
+        Self { geodesic: PreparedTarget::new(&mask.geodesic), threshold: mask.threshold }
+    }
+
+    /// Writes 1 where the pair `(row, b)` is included, 0 elsewhere (the diagonal among them).
+    /// `scratch` receives the target row.
+    pub(crate) fn fill_weights(&self, row: usize, weights: &mut [f64], scratch: &mut [f64]) {
+        self.geodesic.fill_row(row, scratch);
+        let threshold = self.threshold;
+        weights
+            .iter_mut()
+            .zip(scratch.iter())
+            .for_each(|(w, &g)| *w = if g < threshold { 1.0 } else { 0.0 });
+        weights[row] = 0.0;
     }
 }
 
@@ -286,8 +410,10 @@ mod tests {
     fn euclidean_rows_match_dense_rows() {
         let positions = square();
         let euclidean = DistanceTarget::euclidean(&positions);
-        let values: Vec<f64> =
-            (0..4).flat_map(|a| (0..4).map(move |b| (a, b))).map(|(a, b)| euclidean.get(a, b)).collect();
+        let values: Vec<f64> = (0..4)
+            .flat_map(|a| (0..4).map(move |b| (a, b)))
+            .map(|(a, b)| euclidean.get(a, b))
+            .collect();
         let dense = DistanceTarget::dense(&values, 4).unwrap();
         let mut from_euclidean = vec![0.0; 4];
         let mut from_dense = vec![0.0; 4];
@@ -331,12 +457,15 @@ mod tests {
     #[test]
     fn local_mask_is_strictly_below_the_threshold() {
         let positions = square();
-        let mask = LocalMask::new(Target::Single(DistanceTarget::euclidean(&positions)), 0.75).unwrap();
+        let mask =
+            LocalMask::new(Target::Single(DistanceTarget::euclidean(&positions)), 0.75).unwrap();
         // max = sqrt 2, threshold ≈ 1.06: the four sides (length 1) are in, the diagonals out.
         assert!((mask.threshold() - 0.75 * 2.0_f64.sqrt()).abs() < 1e-15);
         assert!(mask.includes(0, 1) && mask.includes(1, 0) && mask.includes(0, 3));
         assert!(!mask.includes(0, 2) && !mask.includes(1, 3) && !mask.includes(2, 2));
         assert_eq!(mask.count_pairs(), 8);
-        assert!(LocalMask::new(Target::Single(DistanceTarget::euclidean(&positions)), 0.0).is_err());
+        assert!(
+            LocalMask::new(Target::Single(DistanceTarget::euclidean(&positions)), 0.0).is_err()
+        );
     }
 }

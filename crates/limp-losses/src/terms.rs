@@ -11,7 +11,9 @@
 //! divided by `|P|` under [`Reduction::Mean`]. The decoded shapes themselves (`dec(z_i)`,
 //! `dec((1−α)z_i + αz_j)`, …) are the trainer's business: here they are plain `n × 3` buffers.
 
-use crate::metric::{EuclideanMetric, LocalEuclideanMetric, Metric, PairObjective, SourceRows, check_positions};
+use crate::metric::{
+    EuclideanMetric, LocalEuclideanMetric, Metric, PairObjective, SourceRows, check_positions,
+};
 use crate::target::{DistanceTarget, LocalMask, Target};
 use crate::{ErrorForm, LossError, Reduction};
 
@@ -115,10 +117,10 @@ fn evaluate(
     if target.num_vertices() != n {
         return Err(LossError::VertexCount { target: target.num_vertices(), decoded: n });
     }
-    if let Some(mask) = metric.pair_mask() {
-        if mask.num_vertices() != n {
-            return Err(LossError::VertexCount { target: mask.num_vertices(), decoded: n });
-        }
+    if let Some(mask) = metric.pair_mask()
+        && mask.num_vertices() != n
+    {
+        return Err(LossError::VertexCount { target: mask.num_vertices(), decoded: n });
     }
     form.validate()?;
     check_positions(positions)?;
@@ -126,7 +128,7 @@ fn evaluate(
     // === Evaluate the error sum over the selected rows, with its gradient
     let rows = metric.select_rows(n, seed);
     let mask = metric.pair_mask().copied();
-    let objective = PairObjective { target: *target, mask, form };
+    let objective = PairObjective::new(target, mask.as_ref(), form);
     let (sum, mut gradient) = metric.value_and_gradient(positions, &rows, &objective)?;
 
     // === Scale to the estimate of the full-matrix reduction
@@ -168,7 +170,15 @@ pub fn reconstruction(
 ) -> Result<TermOutput, LossError> {
     options.validate()?;
     let target = Target::Single(targets.euclidean);
-    evaluate("reconstruction", &EuclideanMetric, positions, &target, options.reconstruction_error, options.pair_reduction, 0)
+    evaluate(
+        "reconstruction",
+        &EuclideanMetric,
+        positions,
+        &target,
+        options.reconstruction_error,
+        options.pair_reduction,
+        0,
+    )
 }
 
 /// The geodesic half of metric interpolation, Eq. (3) of the paper:
@@ -189,7 +199,15 @@ pub fn interpolation_geodesic(
 ) -> Result<TermOutput, LossError> {
     options.validate()?;
     let target = Target::interpolated(first.geodesic, second.geodesic, alpha)?;
-    evaluate("interpolation-geodesic", geodesic, positions, &target, options.geodesic_error, options.pair_reduction, seed)
+    evaluate(
+        "interpolation-geodesic",
+        geodesic,
+        positions,
+        &target,
+        options.geodesic_error,
+        options.pair_reduction,
+        seed,
+    )
 }
 
 /// The local-Euclidean half of metric interpolation, Eq. (3) of the paper:
@@ -209,7 +227,10 @@ pub fn interpolation_local_euclidean(
     let geodesic_target = Target::interpolated(first.geodesic, second.geodesic, alpha)?;
     let euclidean_target = Target::interpolated(first.euclidean, second.euclidean, alpha)?;
     if geodesic_target.num_vertices() != positions.len() {
-        return Err(LossError::VertexCount { target: geodesic_target.num_vertices(), decoded: positions.len() });
+        return Err(LossError::VertexCount {
+            target: geodesic_target.num_vertices(),
+            decoded: positions.len(),
+        });
     }
     let local = LocalEuclideanMetric::new(geodesic_target, options.local_fraction)?;
     evaluate(
@@ -235,7 +256,15 @@ pub fn disent_intrinsic(
 ) -> Result<TermOutput, LossError> {
     options.validate()?;
     let target = Target::Single(targets.euclidean);
-    evaluate("disent-intrinsic", &EuclideanMetric, positions, &target, options.euclidean_error, options.pair_reduction, 0)
+    evaluate(
+        "disent-intrinsic",
+        &EuclideanMetric,
+        positions,
+        &target,
+        options.euclidean_error,
+        options.pair_reduction,
+        0,
+    )
 }
 
 /// Extrinsic disentanglement, Eq. (6) of the paper:
@@ -252,5 +281,13 @@ pub fn disent_extrinsic(
 ) -> Result<TermOutput, LossError> {
     options.validate()?;
     let target = Target::Single(targets.geodesic);
-    evaluate("disent-extrinsic", geodesic, positions, &target, options.geodesic_error, options.pair_reduction, seed)
+    evaluate(
+        "disent-extrinsic",
+        geodesic,
+        positions,
+        &target,
+        options.geodesic_error,
+        options.pair_reduction,
+        seed,
+    )
 }

@@ -6,9 +6,10 @@ mod common;
 use common::*;
 use limp_losses::sampling::sample_source_rows;
 use limp_losses::{
-    DecodedShape, DistanceTarget, EuclideanMetric, LossError, LossEvaluator, LossOptions, Metric, MetricForward,
-    Reduction, ShapeTargets, SourceRows, TermKind, TermOptions, TermRequest, TermWeights, disent_extrinsic,
-    disent_intrinsic, interpolation_geodesic, interpolation_local_euclidean, reconstruction,
+    DecodedShape, DistanceTarget, EuclideanMetric, LossError, LossEvaluator, LossOptions, Metric,
+    MetricForward, Reduction, ShapeTargets, SourceRows, TermKind, TermOptions, TermRequest,
+    TermWeights, disent_extrinsic, disent_intrinsic, interpolation_geodesic,
+    interpolation_local_euclidean, reconstruction,
 };
 
 /// The Euclidean metric on `count` random rows per shape: a stand-in for the sampling heat metric.
@@ -24,7 +25,11 @@ impl Metric for SampledEuclidean {
     fn select_rows(&self, num_vertices: usize, seed: u64) -> SourceRows {
         SourceRows::Subset(sample_source_rows(num_vertices, self.count, seed))
     }
-    fn forward<'a>(&'a self, positions: &'a [[f64; 3]], rows: &SourceRows) -> Result<MetricForward<'a>, LossError> {
+    fn forward<'a>(
+        &'a self,
+        positions: &'a [[f64; 3]],
+        rows: &SourceRows,
+    ) -> Result<MetricForward<'a>, LossError> {
         EuclideanMetric.forward(positions, rows)
     }
 }
@@ -71,14 +76,30 @@ fn decoded(data: &Data) -> Vec<Vec<[f64; 3]>> {
 
 fn batch<'a>(data: &'a Data, decoded: &'a [Vec<[f64; 3]>]) -> Vec<DecodedShape<'a>> {
     vec![
-        DecodedShape { positions: &decoded[0], request: TermRequest::Reconstruction { target: data.targets(0) } },
-        DecodedShape { positions: &decoded[1], request: TermRequest::Reconstruction { target: data.targets(1) } },
+        DecodedShape {
+            positions: &decoded[0],
+            request: TermRequest::Reconstruction { target: data.targets(0) },
+        },
+        DecodedShape {
+            positions: &decoded[1],
+            request: TermRequest::Reconstruction { target: data.targets(1) },
+        },
         DecodedShape {
             positions: &decoded[2],
-            request: TermRequest::Interpolation { first: data.targets(2), second: data.targets(0), alpha: 0.35 },
+            request: TermRequest::Interpolation {
+                first: data.targets(2),
+                second: data.targets(0),
+                alpha: 0.35,
+            },
         },
-        DecodedShape { positions: &decoded[3], request: TermRequest::DisentIntrinsic { target: data.targets(0) } },
-        DecodedShape { positions: &decoded[4], request: TermRequest::DisentExtrinsic { target: data.targets(1) } },
+        DecodedShape {
+            positions: &decoded[3],
+            request: TermRequest::DisentIntrinsic { target: data.targets(0) },
+        },
+        DecodedShape {
+            positions: &decoded[4],
+            request: TermRequest::DisentExtrinsic { target: data.targets(1) },
+        },
     ]
 }
 
@@ -87,15 +108,33 @@ fn batch_matches_the_terms_one_by_one() {
     let data = Data::new();
     let decoded = decoded(&data);
     let shapes = batch(&data, &decoded);
-    let options = LossOptions { terms: term_options(), weights: weights(), shape_reduction: Reduction::Mean };
+    let options =
+        LossOptions { terms: term_options(), weights: weights(), shape_reduction: Reduction::Mean };
     let evaluator = LossEvaluator::new(Box::new(EuclideanMetric), options).unwrap();
     let result = evaluator.evaluate(&shapes, 1);
     assert!(result.skipped.is_empty());
 
     let t = term_options();
-    let recon = [ok(reconstruction(&decoded[0], &data.targets(0), &t)), ok(reconstruction(&decoded[1], &data.targets(1), &t))];
-    let geodesic = ok(interpolation_geodesic(&EuclideanMetric, &decoded[2], &data.targets(2), &data.targets(0), 0.35, &t, 0));
-    let local = ok(interpolation_local_euclidean(&decoded[2], &data.targets(2), &data.targets(0), 0.35, &t));
+    let recon = [
+        ok(reconstruction(&decoded[0], &data.targets(0), &t)),
+        ok(reconstruction(&decoded[1], &data.targets(1), &t)),
+    ];
+    let geodesic = ok(interpolation_geodesic(
+        &EuclideanMetric,
+        &decoded[2],
+        &data.targets(2),
+        &data.targets(0),
+        0.35,
+        &t,
+        0,
+    ));
+    let local = ok(interpolation_local_euclidean(
+        &decoded[2],
+        &data.targets(2),
+        &data.targets(0),
+        0.35,
+        &t,
+    ));
     let intrinsic = ok(disent_intrinsic(&decoded[3], &data.targets(0), &t));
     let extrinsic = ok(disent_extrinsic(&EuclideanMetric, &decoded[4], &data.targets(1), &t, 0));
 
@@ -108,7 +147,9 @@ fn batch_matches_the_terms_one_by_one() {
     assert!(close(result.term(TermKind::DisentIntrinsic).value, intrinsic.value));
     assert!(close(result.term(TermKind::DisentExtrinsic).value, extrinsic.value));
     let w = weights();
-    let total = recon_mean + w.interpolation_geodesic * geodesic.value + w.interpolation_local_euclidean * local.value
+    let total = recon_mean
+        + w.interpolation_geodesic * geodesic.value
+        + w.interpolation_local_euclidean * local.value
         + w.disent_intrinsic * intrinsic.value
         + w.disent_extrinsic * extrinsic.value;
     assert!(close(result.total, total));
@@ -131,7 +172,8 @@ fn batch_gradient_matches_finite_differences_of_the_total() {
     let decoded = decoded(&data);
     for shape_reduction in [Reduction::Mean, Reduction::Sum] {
         let options = LossOptions { terms: term_options(), weights: weights(), shape_reduction };
-        let evaluator = LossEvaluator::new(Box::new(SampledEuclidean { count: 9 }), options).unwrap();
+        let evaluator =
+            LossEvaluator::new(Box::new(SampledEuclidean { count: 9 }), options).unwrap();
         let result = evaluator.evaluate(&batch(&data, &decoded), 77);
         for shape in [0, 2, 4] {
             let total_with = |positions: &[[f64; 3]]| {
@@ -176,7 +218,11 @@ impl Metric for Failing {
     fn name(&self) -> &'static str {
         "failing"
     }
-    fn forward<'a>(&'a self, _: &'a [[f64; 3]], _: &SourceRows) -> Result<MetricForward<'a>, LossError> {
+    fn forward<'a>(
+        &'a self,
+        _: &'a [[f64; 3]],
+        _: &SourceRows,
+    ) -> Result<MetricForward<'a>, LossError> {
         Err(LossError::Metric { metric: "failing", message: "always fails".into() })
     }
 }
@@ -190,7 +236,8 @@ fn degenerate_shapes_are_skipped_with_zero_gradient() {
     let short = decoded[1][..10].to_vec();
     let mut shapes = batch(&data, &decoded);
     shapes[1].positions = &short;
-    let options = LossOptions { terms: term_options(), weights: weights(), shape_reduction: Reduction::Mean };
+    let options =
+        LossOptions { terms: term_options(), weights: weights(), shape_reduction: Reduction::Mean };
     let evaluator = LossEvaluator::new(Box::new(Failing), options).unwrap();
     let result = evaluator.evaluate(&shapes, 0);
 
@@ -198,7 +245,8 @@ fn degenerate_shapes_are_skipped_with_zero_gradient() {
     for gradient in &result.gradients {
         assert!(gradient.iter().flatten().all(|c| c.is_finite()));
     }
-    let skipped: Vec<(usize, TermKind)> = result.skipped.iter().map(|s| (s.shape, s.term)).collect();
+    let skipped: Vec<(usize, TermKind)> =
+        result.skipped.iter().map(|s| (s.shape, s.term)).collect();
     assert_eq!(
         skipped,
         vec![
@@ -227,7 +275,8 @@ fn degenerate_shapes_are_skipped_with_zero_gradient() {
 fn sampling_is_reproducible_from_the_seed() {
     let data = Data::new();
     let decoded = decoded(&data);
-    let options = LossOptions { terms: term_options(), weights: weights(), shape_reduction: Reduction::Mean };
+    let options =
+        LossOptions { terms: term_options(), weights: weights(), shape_reduction: Reduction::Mean };
     let evaluator = LossEvaluator::new(Box::new(SampledEuclidean { count: 5 }), options).unwrap();
     let shapes = batch(&data, &decoded);
     let first = evaluator.evaluate(&shapes, 11);
@@ -235,22 +284,43 @@ fn sampling_is_reproducible_from_the_seed() {
     let other = evaluator.evaluate(&shapes, 12);
     assert_eq!(first.total, again.total);
     assert_eq!(first.gradients, again.gradients);
-    assert_ne!(first.term(TermKind::DisentExtrinsic).value, other.term(TermKind::DisentExtrinsic).value);
+    assert_ne!(
+        first.term(TermKind::DisentExtrinsic).value,
+        other.term(TermKind::DisentExtrinsic).value
+    );
     // Terms that do not sample do not depend on the seed.
-    assert_eq!(first.term(TermKind::Reconstruction).value, other.term(TermKind::Reconstruction).value);
+    assert_eq!(
+        first.term(TermKind::Reconstruction).value,
+        other.term(TermKind::Reconstruction).value
+    );
 }
 
 #[test]
 fn invalid_options_are_refused() {
-    let bad_weight = LossOptions { weights: TermWeights { reconstruction: -1.0, ..TermWeights::default() }, ..Default::default() };
+    let bad_weight = LossOptions {
+        weights: TermWeights { reconstruction: -1.0, ..TermWeights::default() },
+        ..Default::default()
+    };
     assert!(matches!(
         LossEvaluator::new(Box::new(EuclideanMetric), bad_weight),
         Err(LossError::InvalidOption { name: "weights", .. })
     ));
-    let bad_fraction = LossOptions { terms: TermOptions { local_fraction: 0.0, ..TermOptions::default() }, ..Default::default() };
+    let bad_fraction = LossOptions {
+        terms: TermOptions { local_fraction: 0.0, ..TermOptions::default() },
+        ..Default::default()
+    };
     assert!(LossEvaluator::new(Box::new(EuclideanMetric), bad_fraction).is_err());
-    let mut evaluator = LossEvaluator::new(Box::new(EuclideanMetric), LossOptions::default()).unwrap();
-    assert!(evaluator.set_weights(TermWeights { disent_extrinsic: f64::NAN, ..TermWeights::default() }).is_err());
-    assert!(evaluator.set_weights(TermWeights { disent_extrinsic: 10.0, ..TermWeights::default() }).is_ok());
+    let mut evaluator =
+        LossEvaluator::new(Box::new(EuclideanMetric), LossOptions::default()).unwrap();
+    assert!(
+        evaluator
+            .set_weights(TermWeights { disent_extrinsic: f64::NAN, ..TermWeights::default() })
+            .is_err()
+    );
+    assert!(
+        evaluator
+            .set_weights(TermWeights { disent_extrinsic: 10.0, ..TermWeights::default() })
+            .is_ok()
+    );
     assert_eq!(evaluator.options().weights.disent_extrinsic, 10.0);
 }

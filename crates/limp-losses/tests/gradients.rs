@@ -5,9 +5,9 @@ mod common;
 
 use common::*;
 use limp_losses::{
-    DistanceTarget, ErrorForm, EuclideanMetric, LocalEuclideanMetric, Metric, Reduction, ShapeTargets, SourceRows,
-    Target, TermOptions, TermOutput, disent_extrinsic, disent_intrinsic, interpolation_geodesic,
-    interpolation_local_euclidean, metric_preservation, reconstruction,
+    DistanceTarget, ErrorForm, EuclideanMetric, LocalEuclideanMetric, Metric, Reduction,
+    ShapeTargets, SourceRows, Target, TermOptions, TermOutput, disent_extrinsic, disent_intrinsic,
+    interpolation_geodesic, interpolation_local_euclidean, metric_preservation, reconstruction,
 };
 
 /// Step and tolerances of every check: h = 1e-5 leaves a truncation error ~h² and a rounding
@@ -52,7 +52,11 @@ impl Fixture {
 }
 
 fn meshes() -> Vec<(&'static str, Mesh)> {
-    vec![("icosphere", icosphere(1)), ("torus", torus(8, 6, 1.0, 0.4)), ("bumpy sphere", bumpy_sphere(1, 0.3, 5))]
+    vec![
+        ("icosphere", icosphere(1)),
+        ("torus", torus(8, 6, 1.0, 0.4)),
+        ("bumpy sphere", bumpy_sphere(1, 0.3, 5)),
+    ]
 }
 
 /// Small meshes have few pairs within 10 % of the diameter; a wider neighborhood keeps the
@@ -64,7 +68,15 @@ fn options() -> TermOptions {
 fn check(label: &str, decoded: &[[f64; 3]], term: impl Fn(&[[f64; 3]]) -> TermOutput) {
     let output = term(decoded);
     assert!(output.value > 0.0, "{label}: the decoded shape should not match its target");
-    assert_gradient_matches(label, decoded, &output.gradient, |p| term(p).value, STEP, ABSOLUTE, RELATIVE);
+    assert_gradient_matches(
+        label,
+        decoded,
+        &output.gradient,
+        |p| term(p).value,
+        STEP,
+        ABSOLUTE,
+        RELATIVE,
+    );
 }
 
 #[test]
@@ -72,13 +84,20 @@ fn reconstruction_gradient_matches_finite_differences() {
     for (name, mesh) in meshes() {
         let fixture = Fixture::new(&mesh, 10);
         let (first, _) = fixture.targets();
-        for form in [ErrorForm::relative(), ErrorForm::Absolute, ErrorForm::AbsoluteSquaredDistances] {
+        for form in
+            [ErrorForm::relative(), ErrorForm::Absolute, ErrorForm::AbsoluteSquaredDistances]
+        {
             for reduction in [Reduction::Mean, Reduction::Sum] {
-                let options =
-                    TermOptions { reconstruction_error: form, pair_reduction: reduction, ..options() };
-                check(&format!("reconstruction {form:?} {reduction:?} on {name}"), &fixture.decoded, |p| {
-                    ok(reconstruction(p, &first, &options))
-                });
+                let options = TermOptions {
+                    reconstruction_error: form,
+                    pair_reduction: reduction,
+                    ..options()
+                };
+                check(
+                    &format!("reconstruction {form:?} {reduction:?} on {name}"),
+                    &fixture.decoded,
+                    |p| ok(reconstruction(p, &first, &options)),
+                );
             }
         }
     }
@@ -91,14 +110,36 @@ fn interpolation_gradients_match_finite_differences() {
         let (first, second) = fixture.targets();
         let options = options();
         for alpha in [0.0, 0.3, 1.0] {
-            check(&format!("interpolation-geodesic (Euclidean stand-in) α={alpha} on {name}"), &fixture.decoded, |p| {
-                ok(interpolation_geodesic(&EuclideanMetric, p, &first, &second, alpha, &options, 0))
-            });
-            let local = ok(interpolation_local_euclidean(&fixture.decoded, &first, &second, alpha, &options));
-            assert!(local.pairs > 0 && local.pairs < mesh.positions.len() * (mesh.positions.len() - 1));
-            check(&format!("interpolation-local-euclidean α={alpha} on {name}"), &fixture.decoded, |p| {
-                ok(interpolation_local_euclidean(p, &first, &second, alpha, &options))
-            });
+            check(
+                &format!("interpolation-geodesic (Euclidean stand-in) α={alpha} on {name}"),
+                &fixture.decoded,
+                |p| {
+                    ok(interpolation_geodesic(
+                        &EuclideanMetric,
+                        p,
+                        &first,
+                        &second,
+                        alpha,
+                        &options,
+                        0,
+                    ))
+                },
+            );
+            let local = ok(interpolation_local_euclidean(
+                &fixture.decoded,
+                &first,
+                &second,
+                alpha,
+                &options,
+            ));
+            assert!(
+                local.pairs > 0 && local.pairs < mesh.positions.len() * (mesh.positions.len() - 1)
+            );
+            check(
+                &format!("interpolation-local-euclidean α={alpha} on {name}"),
+                &fixture.decoded,
+                |p| ok(interpolation_local_euclidean(p, &first, &second, alpha, &options)),
+            );
         }
     }
 }
@@ -109,7 +150,9 @@ fn disentanglement_gradients_match_finite_differences() {
         let fixture = Fixture::new(&mesh, 30);
         let (first, _) = fixture.targets();
         let options = options();
-        check(&format!("disent-intrinsic on {name}"), &fixture.decoded, |p| ok(disent_intrinsic(p, &first, &options)));
+        check(&format!("disent-intrinsic on {name}"), &fixture.decoded, |p| {
+            ok(disent_intrinsic(p, &first, &options))
+        });
         check(&format!("disent-extrinsic (Euclidean stand-in) on {name}"), &fixture.decoded, |p| {
             ok(disent_extrinsic(&EuclideanMetric, p, &first, &options, 0))
         });
@@ -126,11 +169,15 @@ fn default_path_and_row_subsets_match_finite_differences() {
     let subset = SourceRows::Subset(vec![3, 17, 29, 40]);
     for rows in [SourceRows::All, subset] {
         let plain = FixedRows { inner: EuclideanMetric, rows: rows.clone() };
-        let local = FixedRows { inner: LocalEuclideanMetric::new(geodesic, 0.4).unwrap(), rows: rows.clone() };
+        let local = FixedRows {
+            inner: LocalEuclideanMetric::new(geodesic, 0.4).unwrap(),
+            rows: rows.clone(),
+        };
         for reduction in [Reduction::Mean, Reduction::Sum] {
-            for (label, metric, target) in
-                [("euclidean", &plain as &dyn Metric, &geodesic), ("local-euclidean", &local as &dyn Metric, &euclidean)]
-            {
+            for (label, metric, target) in [
+                ("euclidean", &plain as &dyn Metric, &geodesic),
+                ("local-euclidean", &local as &dyn Metric, &euclidean),
+            ] {
                 check(&format!("{label} rows {rows:?} {reduction:?}"), &fixture.decoded, |p| {
                     ok(metric_preservation(metric, p, target, ErrorForm::relative(), reduction, 0))
                 });
@@ -145,10 +192,23 @@ fn fused_and_default_paths_agree() {
     let fixture = Fixture::new(&mesh, 50);
     let (first, _) = fixture.targets();
     let target = Target::Single(first.geodesic);
-    let fused = ok(metric_preservation(&EuclideanMetric, &fixture.decoded, &target, ErrorForm::Absolute, Reduction::Mean, 0));
+    let fused = ok(metric_preservation(
+        &EuclideanMetric,
+        &fixture.decoded,
+        &target,
+        ErrorForm::Absolute,
+        Reduction::Mean,
+        0,
+    ));
     let unfused_metric = FixedRows { inner: EuclideanMetric, rows: SourceRows::All };
-    let unfused =
-        ok(metric_preservation(&unfused_metric, &fixture.decoded, &target, ErrorForm::Absolute, Reduction::Mean, 0));
+    let unfused = ok(metric_preservation(
+        &unfused_metric,
+        &fixture.decoded,
+        &target,
+        ErrorForm::Absolute,
+        Reduction::Mean,
+        0,
+    ));
     assert!((fused.value - unfused.value).abs() <= 1e-14 * fused.value);
     for (a, b) in fused.gradient.iter().zip(&unfused.gradient) {
         for c in 0..3 {
@@ -169,17 +229,31 @@ fn row_estimates_average_to_the_full_term() {
     let geodesic = Target::interpolated(first.geodesic, second.geodesic, 0.4).unwrap();
     let euclidean = Target::interpolated(first.euclidean, second.euclidean, 0.4).unwrap();
     let local = LocalEuclideanMetric::new(geodesic, 0.4).unwrap();
-    for (label, inner, target) in
-        [("all pairs", &EuclideanMetric as &dyn Metric, &geodesic), ("local mask", &local as &dyn Metric, &euclidean)]
-    {
+    for (label, inner, target) in [
+        ("all pairs", &EuclideanMetric as &dyn Metric, &geodesic),
+        ("local mask", &local as &dyn Metric, &euclidean),
+    ] {
         for reduction in [Reduction::Mean, Reduction::Sum] {
-            let full = ok(metric_preservation(inner, &fixture.decoded, target, ErrorForm::relative(), reduction, 0));
+            let full = ok(metric_preservation(
+                inner,
+                &fixture.decoded,
+                target,
+                ErrorForm::relative(),
+                reduction,
+                0,
+            ));
             let mut value = 0.0;
             let mut gradient = vec![[0.0; 3]; n];
             for row in 0..n as u32 {
                 let metric = Borrowed { inner, rows: SourceRows::Subset(vec![row]) };
-                let estimate =
-                    ok(metric_preservation(&metric, &fixture.decoded, target, ErrorForm::relative(), reduction, 0));
+                let estimate = ok(metric_preservation(
+                    &metric,
+                    &fixture.decoded,
+                    target,
+                    ErrorForm::relative(),
+                    reduction,
+                    0,
+                ));
                 assert_eq!(estimate.rows, 1);
                 value += estimate.value / n as f64;
                 for (g, e) in gradient.iter_mut().zip(&estimate.gradient) {
@@ -188,11 +262,18 @@ fn row_estimates_average_to_the_full_term() {
                     }
                 }
             }
-            assert!((value - full.value).abs() <= 1e-12 * full.value, "{label} {reduction:?}: {value} vs {}", full.value);
+            assert!(
+                (value - full.value).abs() <= 1e-12 * full.value,
+                "{label} {reduction:?}: {value} vs {}",
+                full.value
+            );
             let scale = max_abs(&full.gradient);
             for (g, f) in gradient.iter().zip(&full.gradient) {
                 for c in 0..3 {
-                    assert!((g[c] - f[c]).abs() <= 1e-12 * scale, "{label} {reduction:?}: gradient");
+                    assert!(
+                        (g[c] - f[c]).abs() <= 1e-12 * scale,
+                        "{label} {reduction:?}: gradient"
+                    );
                 }
             }
         }

@@ -7,15 +7,17 @@ mod common;
 use common::*;
 use limp_losses::sampling::SplitMix64;
 use limp_losses::{
-    DistanceTarget, ErrorForm, EuclideanMetric, LocalMask, ShapeTargets, Target, TermOptions, TermOutput,
-    disent_extrinsic, disent_intrinsic, interpolation_geodesic, interpolation_local_euclidean, reconstruction,
+    DistanceTarget, ErrorForm, EuclideanMetric, LocalMask, ShapeTargets, Target, TermOptions,
+    TermOutput, disent_extrinsic, disent_intrinsic, interpolation_geodesic,
+    interpolation_local_euclidean, reconstruction,
 };
 use proptest::prelude::*;
 
 fn mesh_strategy() -> impl Strategy<Value = Mesh> {
     prop_oneof![
         Just(icosphere(1)),
-        (5usize..9, 4usize..7, 0.25f64..0.45).prop_map(|(rings, segments, minor)| torus(rings, segments, 1.0, minor)),
+        (5usize..9, 4usize..7, 0.25f64..0.45)
+            .prop_map(|(rings, segments, minor)| torus(rings, segments, 1.0, minor)),
         (0u64..1000, 0.1f64..0.4).prop_map(|(seed, amplitude)| bumpy_sphere(1, amplitude, seed)),
     ]
 }
@@ -60,11 +62,20 @@ fn all_terms(
             ok(reconstruction(
                 decoded,
                 first,
-                &TermOptions { reconstruction_error: ErrorForm::AbsoluteSquaredDistances, ..*options },
+                &TermOptions {
+                    reconstruction_error: ErrorForm::AbsoluteSquaredDistances,
+                    ..*options
+                },
             )),
         ),
-        ("interpolation-geodesic", ok(interpolation_geodesic(&EuclideanMetric, decoded, first, second, alpha, options, 0))),
-        ("interpolation-local-euclidean", ok(interpolation_local_euclidean(decoded, first, second, alpha, options))),
+        (
+            "interpolation-geodesic",
+            ok(interpolation_geodesic(&EuclideanMetric, decoded, first, second, alpha, options, 0)),
+        ),
+        (
+            "interpolation-local-euclidean",
+            ok(interpolation_local_euclidean(decoded, first, second, alpha, options)),
+        ),
         ("disent-intrinsic", ok(disent_intrinsic(decoded, first, options))),
         ("disent-extrinsic", ok(disent_extrinsic(&EuclideanMetric, decoded, first, options, 0))),
     ]

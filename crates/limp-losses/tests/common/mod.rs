@@ -68,7 +68,11 @@ pub fn icosphere(subdivisions: usize) -> Mesh {
                 let key = (a.min(b), a.max(b));
                 mid[c] = *midpoints.entry(key).or_insert_with(|| {
                     let (pa, pb) = (positions[a as usize], positions[b as usize]);
-                    positions.push([(pa[0] + pb[0]) / 2.0, (pa[1] + pb[1]) / 2.0, (pa[2] + pb[2]) / 2.0]);
+                    positions.push([
+                        (pa[0] + pb[0]) / 2.0,
+                        (pa[1] + pb[1]) / 2.0,
+                        (pa[2] + pb[2]) / 2.0,
+                    ]);
                     (positions.len() - 1) as u32
                 });
             }
@@ -123,7 +127,10 @@ pub fn bumpy_sphere(subdivisions: usize, amplitude: f64, seed: u64) -> Mesh {
         })
         .collect();
     for p in &mut mesh.positions {
-        let bump: f64 = frequencies.iter().map(|f| (f[0] * p[0] + f[1] * p[1] + f[2] * p[2] + f[3]).sin()).sum();
+        let bump: f64 = frequencies
+            .iter()
+            .map(|f| (f[0] * p[0] + f[1] * p[1] + f[2] * p[2] + f[3]).sin())
+            .sum();
         let scale = 1.0 + amplitude * bump / 3.0;
         *p = [p[0] * scale, p[1] * scale, p[2] * scale];
     }
@@ -166,7 +173,11 @@ pub fn rotate(matrix: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
 }
 
 /// `R·p + t` for every point.
-pub fn rigid_motion(positions: &[[f64; 3]], matrix: &[[f64; 3]; 3], translation: [f64; 3]) -> Vec<[f64; 3]> {
+pub fn rigid_motion(
+    positions: &[[f64; 3]],
+    matrix: &[[f64; 3]; 3],
+    translation: [f64; 3],
+) -> Vec<[f64; 3]> {
     positions
         .iter()
         .map(|p| {
@@ -221,7 +232,10 @@ pub fn assert_gradient_matches(
         }
     }
     let largest = analytic.iter().flatten().fold(0.0_f64, |m, g| m.max(g.abs()));
-    assert!(largest > 100.0 * absolute, "{label}: the gradient is too small ({largest}) for the check to mean anything");
+    assert!(
+        largest > 100.0 * absolute,
+        "{label}: the gradient is too small ({largest}) for the check to mean anything"
+    );
     let _ = worst;
 }
 
@@ -256,7 +270,11 @@ impl<M: Metric> Metric for FixedRows<M> {
         self.inner.pair_mask()
     }
 
-    fn forward<'a>(&'a self, positions: &'a [[f64; 3]], rows: &SourceRows) -> Result<MetricForward<'a>, LossError> {
+    fn forward<'a>(
+        &'a self,
+        positions: &'a [[f64; 3]],
+        rows: &SourceRows,
+    ) -> Result<MetricForward<'a>, LossError> {
         self.inner.forward(positions, rows)
     }
 }

@@ -1,0 +1,175 @@
+//! [`HeatGeodesicMetric`]: geodesic distances of decoded shapes by the differentiable heat
+//! method of the `heat-geodesics` crate, all pairs or a random subset of source rows.
+//!
+//! This is based on: K. Crane, C. Weischedel, M. Wardetzky, "Geodesics in Heat" (ACM TOG 2013),
+//! as used by LIMP (supplementary §"Geodesic distance calculation"), through
+//! [`heat_geodesics::HeatGeodesicSolver`].
+
+use crate::metric::{Metric, MetricForward, MetricTape, SourceRows, check_positions};
+use crate::sampling::sample_source_rows;
+use crate::LossError;
+use heat_geodesics::{HeatGeodesicSolver, HeatOptions, HeatState, Sources};
+use std::sync::Mutex;
+
+/// Which source rows the heat metric evaluates per shape and step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SourceSampling {
+    /// Every row: the full `n × n` matrix (one heat solve per vertex).
+    #[default]
+    All,
+    /// `count` distinct rows drawn uniformly from the step's seed: an unbiased estimate of the
+    /// all-rows term at about `count / n` of its cost. `count >= n` means every row.
+    Random {
+        /// Rows per shape and step.
+        count: usize,
+    },
+}
+
+/// Options of [`HeatGeodesicMetric`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeatGeodesicOptions {
+    /// Options of the heat method (time step, robust mode, …). Its `symmetrize` field is
+    /// ignored: symmetrization is this metric's own option below.
+    pub heat: HeatOptions,
+    /// All rows or a random subset.
+    pub sources: SourceSampling,
+    /// Use `(D + Dᵀ)/2` when every row is evaluated (default `true`, as in training losses and
+    /// the released code); a row subset is never symmetrized.
+    pub symmetrize: bool,
+}
+
+impl Default for HeatGeodesicOptions {
+    fn default() -> Self {
+        Self { heat: HeatOptions::default(), sources: SourceSampling::All, symmetrize: true }
+    }
+}
+
+/// Geodesic distances `D_g(X')` on one mesh connectivity (the faces shared by all decoded
+/// shapes), by the heat method, with their exact VJP.
+///
+/// A [`HeatGeodesicSolver`] caches per-connectivity work and is used by one thread at a time,
+/// so the metric keeps a pool: each evaluation takes a solver (building one when all are busy,
+/// so there are at most as many as concurrent evaluations) and puts it back.
+#[derive(Debug)]
+pub struct HeatGeodesicMetric {
+    num_vertices: usize,
+    faces: Vec<[u32; 3]>,
+    heat: HeatOptions,
+    sources: SourceSampling,
+    symmetrize: bool,
+    solvers: Mutex<Vec<HeatGeodesicSolver>>,
+}
+
+impl HeatGeodesicMetric {
+    /// The metric of the connectivity `faces` on `num_vertices` vertices.
+    ///
+    /// # Errors
+    /// [`LossError::Geodesic`] when the connectivity or the heat options are refused by
+    /// [`HeatGeodesicSolver::new`]; [`LossError::InvalidOption`] for zero sampled rows.
+    pub fn new(num_vertices: usize, faces: &[[u32; 3]], options: HeatGeodesicOptions) -> Result<Self, LossError> {
+        if options.sources == (SourceSampling::Random { count: 0 }) {
+            return Err(LossError::InvalidOption { name: "sources", reason: "zero sampled rows".into() });
+        }
+        let mut heat = options.heat;
+        heat.symmetrize = false;
+        let solver = HeatGeodesicSolver::new(num_vertices, faces, heat.clone())?;
+        Ok(Self {
+            num_vertices,
+            faces: faces.to_vec(),
+            heat,
+            sources: options.sources,
+            symmetrize: options.symmetrize,
+            solvers: Mutex::new(vec![solver]),
+        })
+    }
+
+    /// The number of vertices of the connectivity.
+    pub fn num_vertices(&self) -> usize {
+        self.num_vertices
+    }
+
+    /// The row sampling in use.
+    pub fn sampling(&self) -> SourceSampling {
+        self.sources
+    }
+
+    fn take_solver(&self) -> Result<HeatGeodesicSolver, LossError> {
+        let pooled = self.solvers.lock().unwrap_or_else(|poisoned| poisoned.into_inner()).pop();
+        match pooled {
+            Some(solver) => Ok(solver),
+            None => Ok(HeatGeodesicSolver::new(self.num_vertices, &self.faces, self.heat.clone())?),
+        }
+    }
+
+    fn return_solver(&self, solver: HeatGeodesicSolver) {
+        self.solvers.lock().unwrap_or_else(|poisoned| poisoned.into_inner()).push(solver);
+    }
+}
+
+impl Metric for HeatGeodesicMetric {
+    fn name(&self) -> &'static str {
+        "heat-geodesic"
+    }
+
+    fn select_rows(&self, num_vertices: usize, seed: u64) -> SourceRows {
+        match self.sources {
+            SourceSampling::Random { count } if count < num_vertices => {
+                SourceRows::Subset(sample_source_rows(num_vertices, count, seed))
+            }
+            _ => SourceRows::All,
+        }
+    }
+
+    fn forward<'a>(&'a self, positions: &'a [[f64; 3]], rows: &SourceRows) -> Result<MetricForward<'a>, LossError> {
+        let n = self.num_vertices;
+        if positions.len() != n {
+            return Err(LossError::VertexCount { target: n, decoded: positions.len() });
+        }
+        check_positions(positions)?;
+        let sources = match rows {
+            SourceRows::All => Sources::All,
+            SourceRows::Subset(list) => Sources::Vertices(list.clone()),
+        };
+        let mut solver = self.take_solver()?;
+        let result = solver.forward(positions, &sources);
+        self.return_solver(solver);
+        let (distances, state) = result?;
+        let symmetrize = self.symmetrize && *rows == SourceRows::All;
+        let mut values = distances.values;
+        if symmetrize {
+            symmetrize_in_place(&mut values, n);
+        }
+        Ok(MetricForward::new(values, Box::new(HeatTape { state, symmetrize, num_vertices: n })))
+    }
+}
+
+/// `D ← (D + Dᵀ)/2` for a row-major `n × n` matrix.
+fn symmetrize_in_place(values: &mut [f64], n: usize) {
+    for a in 0..n {
+        for b in a + 1..n {
+            let mean = 0.5 * (values[a * n + b] + values[b * n + a]);
+            values[a * n + b] = mean;
+            values[b * n + a] = mean;
+        }
+    }
+}
+
+struct HeatTape {
+    state: HeatState,
+    symmetrize: bool,
+    num_vertices: usize,
+}
+
+impl MetricTape for HeatTape {
+    fn vjp(&self, distances_bar: &[f64]) -> Result<Vec<[f64; 3]>, LossError> {
+        let gradient = if self.symmetrize {
+            // The adjoint of (D + Dᵀ)/2 is the same map.
+            let mut bar = distances_bar.to_vec();
+            symmetrize_in_place(&mut bar, self.num_vertices);
+            self.state.vjp(&bar)?
+        } else {
+            self.state.vjp(distances_bar)?
+        };
+        Ok(gradient.positions)
+    }
+}
