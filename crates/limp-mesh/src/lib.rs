@@ -5,7 +5,8 @@
 //! - [`TriMesh`]: positions `Vec<[f64; 3]>` and faces `Vec<[u32; 3]>` (counter-clockwise seen
 //!   from outside), with slice views ([`TriMesh::positions`], [`TriMesh::faces`],
 //!   [`TriMesh::positions_flat`]) for the crates that take plain slices.
-//! - [`read_mesh`] / [`write_mesh`] (format by extension), stream and byte variants
+//! - [`read_mesh`] / [`write_mesh`] (format by extension), [`read_mesh_checked`] (read, then
+//!   validate or repair, errors naming the file), stream and byte variants
 //!   ([`read_mesh_from_reader`], [`read_mesh_from_bytes`]), [`write_ply`] with a
 //!   [`PlyEncoding`] and per-vertex colors ([`write_ply_with_colors`]).
 //! - [`TriMesh::validate`] (strict), [`TriMesh::validate_with`] and [`TriMesh::repair`] under
@@ -62,9 +63,9 @@ mod validate;
 
 pub use error::{Location, MeshError};
 pub use io::{
-    ColoredMesh, MeshFormat, PlyEncoding, read_mesh, read_mesh_from_bytes, read_mesh_from_reader,
-    read_ply_with_colors, read_ply_with_colors_from_bytes, write_mesh, write_mesh_to_writer,
-    write_ply, write_ply_to_writer, write_ply_with_colors,
+    ColoredMesh, MeshFormat, PlyEncoding, read_mesh, read_mesh_checked, read_mesh_from_bytes,
+    read_mesh_from_reader, read_ply_with_colors, read_ply_with_colors_from_bytes, write_mesh,
+    write_mesh_to_writer, write_ply, write_ply_to_writer, write_ply_with_colors,
 };
 pub use topology::{BoundingBox, Components, MeshEdges, VertexNeighbors};
 pub use validate::{Policy, Repaired, ValidationOptions};

@@ -280,12 +280,11 @@ impl TriMesh {
     /// The genus summed over components: for an orientable manifold with `c` components
     /// (unreferenced vertices not counted) and `b` boundary loops, `χ = 2c - 2g - b`.
     ///
-    /// Errors unless the mesh has manifold edges and vertices and a consistent orientation
-    /// (the formula does not hold otherwise). Other defects (unused vertices, degenerate
-    /// faces) are allowed.
+    /// Errors unless the mesh has no repeated vertex in a face, manifold edges and vertices
+    /// and a consistent orientation (the formula does not hold otherwise). Unused vertices and
+    /// zero-area faces are allowed.
     pub fn genus(&self) -> Result<usize, MeshError> {
         let options = ValidationOptions {
-            repeated_vertices: Policy::Allow,
             zero_area_faces: Policy::Allow,
             unreferenced_vertices: Policy::Allow,
             ..ValidationOptions::strict()

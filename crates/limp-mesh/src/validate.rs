@@ -385,7 +385,10 @@ fn check_orientation(
     face_origins: &[u32],
 ) -> Result<(), MeshError> {
     for edge in 0..edges.num_edges() {
-        if let &[f, g] = edges.edge_faces(edge) {
+        // A face that repeats a vertex can list an edge twice; it has no neighbour there.
+        if let &[f, g] = edges.edge_faces(edge)
+            && f != g
+        {
             let direction = edges.edges[edge];
             let forward = traverses_forward(faces[f as usize], direction);
             if forward == traverses_forward(faces[g as usize], direction) {
@@ -431,6 +434,10 @@ fn orient(
                 let other =
                     if neighbours[0] as usize == face { neighbours[1] } else { neighbours[0] }
                         as usize;
+                if other == face {
+                    // A face repeating a vertex lists the edge twice; it is not a neighbour.
+                    continue;
+                }
                 let direction = edges.edges[edge];
                 let face_forward = traverses_forward(faces[face], direction) != (flip[face] == 1);
                 let other_forward_as_is = traverses_forward(faces[other], direction);

@@ -3,9 +3,10 @@
 
 use limp_mesh::generators::{grid, icosphere, uv_torus};
 use limp_mesh::{
-    Location, MeshError, MeshFormat, PlyEncoding, TriMesh, read_mesh, read_mesh_from_bytes,
-    read_mesh_from_reader, read_ply_with_colors, read_ply_with_colors_from_bytes, write_mesh,
-    write_mesh_to_writer, write_ply, write_ply_to_writer, write_ply_with_colors,
+    Location, MeshError, MeshFormat, PlyEncoding, TriMesh, ValidationOptions, read_mesh,
+    read_mesh_checked, read_mesh_from_bytes, read_mesh_from_reader, read_ply_with_colors,
+    read_ply_with_colors_from_bytes, write_mesh, write_mesh_to_writer, write_ply,
+    write_ply_to_writer, write_ply_with_colors,
 };
 use proptest::prelude::*;
 use std::path::PathBuf;
@@ -177,6 +178,24 @@ fn parse_errors_name_the_file_and_line() {
     let MeshError::Parse { file, location, .. } = error else { panic!("{message}") };
     assert_eq!(file.as_deref(), Some(path.as_path()));
     assert_eq!(location, Location::Line(5));
+}
+
+#[test]
+fn checked_reads_name_the_file_in_validation_errors_and_repair_on_request() {
+    // A grid with one extra vertex that no face uses.
+    let mut mesh = grid(2, 2);
+    mesh.positions.push([9.0, 9.0, 9.0]);
+    let path = temporary_path("loose-vertex.ply");
+    write_mesh(&path, &mesh).unwrap();
+    let error = read_mesh_checked(&path, &ValidationOptions::strict()).unwrap_err();
+    assert!(error.to_string().contains("loose-vertex.ply"), "{error}");
+    assert!(
+        matches!(error.inner(), MeshError::UnreferencedVertex { vertex: 9, count: 1 }),
+        "{error}"
+    );
+    let repaired = read_mesh_checked(&path, &ValidationOptions::repair_all()).unwrap();
+    assert_eq!(repaired.mesh, grid(2, 2));
+    assert_eq!(repaired.vertex_map[9], None);
 }
 
 #[test]

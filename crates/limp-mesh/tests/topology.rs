@@ -270,3 +270,40 @@ proptest! {
         prop_assert!(mesh.bounding_box().unwrap().diagonal_length() >= diameter * (1.0 - 1e-15));
     }
 }
+
+/// Any faces over a few vertices, indices in range: the shape of data a user may hand us.
+fn any_small_mesh() -> impl Strategy<Value = TriMesh> {
+    (1usize..8).prop_flat_map(|vertices| {
+        let positions =
+            proptest::collection::vec([-2.0..2.0f64, -2.0..2.0f64, -2.0..2.0f64], vertices);
+        let index = 0..vertices as u32;
+        let faces = proptest::collection::vec([index.clone(), index.clone(), index], 0..10);
+        (positions, faces).prop_map(|(positions, faces)| TriMesh::new(positions, faces))
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    #[test]
+    fn queries_never_panic_on_arbitrary_meshes(mesh in any_small_mesh()) {
+        let edges = mesh.edges();
+        let _ = mesh.boundary_loops();
+        let components = mesh.connected_components();
+        prop_assert_eq!(components.vertex_components.len(), mesh.num_vertices());
+        let _ = mesh.euler_characteristic();
+        let _ = mesh.genus();
+        let _ = mesh.vertex_neighbors();
+        let _ = mesh.vertex_one_rings();
+        let _ = mesh.validate();
+        // What repair fixes stays fixed: a successful repair yields a mesh that validates,
+        // and repairing it again changes nothing.
+        if let Ok(repaired) = mesh.repair(&limp_mesh::ValidationOptions::repair_all()) {
+            prop_assert!(repaired.mesh.validate().is_ok(), "{:?}", repaired.mesh.validate());
+            let again = repaired.mesh.repair(&limp_mesh::ValidationOptions::repair_all()).unwrap();
+            prop_assert_eq!(&again.mesh, &repaired.mesh);
+        }
+        prop_assert_eq!(edges.face_edges.len(), mesh.num_faces());
+        let _ = (mesh.bounding_box(), mesh.diameter_estimate(), mesh.mean_edge_length());
+    }
+}

@@ -89,6 +89,20 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<TriMesh, MeshError> {
     read_mesh_from_bytes(&bytes, format).map_err(|error| error.with_file(path))
 }
 
+/// Reads a mesh and validates it under `options`, applying the repairs they ask for; a
+/// validation error names the file ([`MeshError::InFile`]).
+///
+/// `read_mesh_checked(path, &ValidationOptions::strict())` accepts exactly the meshes the
+/// geometry crates assume; [`ValidationOptions::repair_all`] cleans up common defects.
+pub fn read_mesh_checked(
+    path: impl AsRef<Path>,
+    options: &crate::ValidationOptions,
+) -> Result<crate::Repaired, MeshError> {
+    let path = path.as_ref();
+    let mesh = read_mesh(path)?;
+    mesh.repair(options).map_err(|error| error.in_file(path))
+}
+
 /// Reads a mesh in the given format from any reader (read to its end with one buffered read).
 pub fn read_mesh_from_reader(
     mut reader: impl Read,

@@ -14,16 +14,18 @@ fn error(line: usize, reason: impl Into<String>) -> MeshError {
     parse_error(MeshFormat::Off, Location::Line(line), reason)
 }
 
-/// The next line that has something besides a comment, as (line number, its tokens).
-fn next_content<'a>(lines: &mut Lines<'a>) -> Option<(usize, Vec<&'a [u8]>)> {
+/// Finds the next line that has something besides a comment, puts its tokens in `words`
+/// (a buffer reused for every line) and returns its number.
+fn next_content<'a>(lines: &mut Lines<'a>, words: &mut Vec<&'a [u8]>) -> Option<usize> {
     for (line_number, line) in lines.by_ref() {
         let line = match line.iter().position(|&byte| byte == b'#') {
             Some(comment) => &line[..comment],
             None => line,
         };
-        let words: Vec<&[u8]> = tokens(line).collect();
+        words.clear();
+        words.extend(tokens(line));
         if !words.is_empty() {
-            return Some((line_number, words));
+            return Some(line_number);
         }
     }
     None
@@ -36,8 +38,9 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, MeshError> {
     let mut lines = Lines::new(bytes);
 
     // === Header keyword (optional) and counts
-    let (mut line_number, mut words) =
-        next_content(&mut lines).ok_or_else(|| end_of_input("the header"))?;
+    let mut words = Vec::new();
+    let mut line_number =
+        next_content(&mut lines, &mut words).ok_or_else(|| end_of_input("the header"))?;
     if !words[0].first().is_some_and(u8::is_ascii_digit) {
         let keyword = words[0];
         let Some(prefix) = keyword.strip_suffix(b"OFF") else {
@@ -57,8 +60,8 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, MeshError> {
         }
         words.remove(0);
         if words.is_empty() {
-            (line_number, words) =
-                next_content(&mut lines).ok_or_else(|| end_of_input("the counts"))?;
+            line_number =
+                next_content(&mut lines, &mut words).ok_or_else(|| end_of_input("the counts"))?;
         }
     }
     if words.len() < 2 {
@@ -79,8 +82,8 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, MeshError> {
     // input size whatever the header claims.
     let mut positions = Vec::with_capacity(num_vertices.min(lines.rest().len() / 6));
     for vertex in 0..num_vertices {
-        let (line_number, words) =
-            next_content(&mut lines).ok_or_else(|| end_of_input(&format!("vertex {vertex}")))?;
+        let line_number = next_content(&mut lines, &mut words)
+            .ok_or_else(|| end_of_input(&format!("vertex {vertex}")))?;
         if words.len() < 3 {
             return Err(error(
                 line_number,
@@ -98,8 +101,8 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, MeshError> {
     let mut faces = Vec::with_capacity(num_faces.min(lines.rest().len() / 8));
     let mut polygon = Vec::new();
     for face in 0..num_faces {
-        let (line_number, words) =
-            next_content(&mut lines).ok_or_else(|| end_of_input(&format!("face {face}")))?;
+        let line_number = next_content(&mut lines, &mut words)
+            .ok_or_else(|| end_of_input(&format!("face {face}")))?;
         let corners = parse_integer(words[0]).map_err(|reason| error(line_number, reason))?;
         if corners < 3 {
             return Err(error(
