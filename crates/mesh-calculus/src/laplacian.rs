@@ -48,30 +48,47 @@ impl LaplacianAssembly {
     pub fn try_new(num_vertices: usize, faces: &[[u32; 3]]) -> Result<Self, CalculusError> {
         check_faces(num_vertices, faces)?;
 
-        // === Collect (column, row) keys: all diagonals plus both orders of each face pair
-        let mut keys: Vec<u64> = Vec::with_capacity(num_vertices + 6 * faces.len());
-        keys.extend((0..num_vertices as u64).map(|i| (i << 32) | i));
+        // === Bucket the rows of each column: the diagonal plus both orders of each face pair
+        // (a counting pass, then a fill pass; no global sort).
+        let mut bucket_offsets = vec![1usize; num_vertices + 1];
+        bucket_offsets[0] = 0;
         for face in faces {
-            for a in 0..3 {
-                for b in 0..3 {
-                    if a != b && face[a] != face[b] {
-                        keys.push((u64::from(face[b]) << 32) | u64::from(face[a]));
-                    }
+            for &v in face {
+                bucket_offsets[v as usize + 1] += 2;
+            }
+        }
+        for i in 0..num_vertices {
+            bucket_offsets[i + 1] += bucket_offsets[i];
+        }
+        let mut buckets = vec![0usize; bucket_offsets[num_vertices]];
+        let mut next = bucket_offsets[..num_vertices].to_vec();
+        for (i, slot) in next.iter_mut().enumerate() {
+            buckets[*slot] = i;
+            *slot += 1;
+        }
+        for face in faces {
+            for b in 0..3 {
+                let col = face[b] as usize;
+                for a in [(b + 1) % 3, (b + 2) % 3] {
+                    buckets[next[col]] = face[a] as usize;
+                    next[col] += 1;
                 }
             }
         }
-        keys.sort_unstable();
-        keys.dedup();
 
-        // === Compressed columns
+        // === Compressed columns: sort and deduplicate each bucket
         let mut col_offsets = vec![0usize; num_vertices + 1];
-        let mut row_indices = Vec::with_capacity(keys.len());
-        for &key in &keys {
-            col_offsets[(key >> 32) as usize + 1] += 1;
-            row_indices.push((key & 0xffff_ffff) as usize);
-        }
-        for i in 0..num_vertices {
-            col_offsets[i + 1] += col_offsets[i];
+        let mut row_indices = Vec::with_capacity(buckets.len());
+        for col in 0..num_vertices {
+            let bucket = &mut buckets[bucket_offsets[col]..bucket_offsets[col + 1]];
+            bucket.sort_unstable();
+            let start = row_indices.len();
+            for &row in bucket.iter() {
+                if row_indices.len() == start || row_indices.last() != Some(&row) {
+                    row_indices.push(row);
+                }
+            }
+            col_offsets[col + 1] = row_indices.len();
         }
         let slot = |row: usize, col: usize| -> usize {
             let start = col_offsets[col];
