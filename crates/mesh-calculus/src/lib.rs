@@ -15,6 +15,7 @@
 //! - [`LaplacianAssembly`]: the sparsity pattern of `S` (and of `M + tS`) built once per
 //!   connectivity; values are refilled per geometry by one loop over the faces, with the VJP of
 //!   the refill.
+//! - [`GradientAssembly`]: the same for the intrinsic gradient `G` and the weak divergence.
 //! - [`IntrinsicDelaunay`]: intrinsic Delaunay flips on edge lengths with a tape and its VJP.
 //! - [`CalculusError`]: what can be wrong with the caller's data, naming the face/edge/vertex.
 //!
@@ -84,6 +85,7 @@
 
 mod error;
 mod geometry;
+mod gradient_assembly;
 mod intrinsic_delaunay;
 mod laplacian;
 mod mass;
@@ -99,6 +101,7 @@ pub use geometry::{
     face_hat_gradients_vjp, triangle_area, triangle_cotans, triangle_cotans_vjp,
     validate_corner_lengths,
 };
+pub use gradient_assembly::GradientAssembly;
 pub use intrinsic_delaunay::{DELAUNAY_TOLERANCE, IntrinsicDelaunay, IntrinsicDelaunayOptions};
 pub use laplacian::{LaplacianAssembly, cotan_laplacian, intrinsic_cotan_laplacian};
 pub use mass::{DualAreaKind, lumped_mass, lumped_mass_vjp, vertex_dual_areas};

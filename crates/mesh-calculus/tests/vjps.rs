@@ -155,6 +155,42 @@ proptest! {
     }
 
     #[test]
+    fn gradient_assembly_vjps_chain_to_lengths(mesh in any_mesh(), seed in any::<u64>()) {
+        let (topology, lengths) = setup(&mesh);
+        let assembly = GradientAssembly::new(mesh.positions.len(), &mesh.faces);
+        let mut rng = Rng::new(seed);
+        let gradient_bar = rng.vector(assembly.nnz());
+        let divergence_bar = rng.vector(assembly.nnz());
+        let corners = |l: &[f64]| corner_lengths_from_edges(&topology.face_edges, l);
+        // L = ⟨Ḡ, G(ℓ)⟩ + ⟨D̄, div(ℓ)⟩ on the shared pattern.
+        let loss = |l: &[f64]| -> f64 {
+            let corner_lengths = corners(l);
+            let hat = face_hat_gradients(&corner_lengths);
+            dot(&gradient_bar, &assembly.gradient_values(&hat))
+                + dot(&divergence_bar, &assembly.divergence_values(&hat, &face_areas(&corner_lengths)))
+        };
+        let corner_lengths = corners(&lengths);
+        let hat = face_hat_gradients(&corner_lengths);
+        let areas = face_areas(&corner_lengths);
+        let mut hat_bar = assembly.gradient_values_vjp(&gradient_bar);
+        let (div_hat_bar, areas_bar) = assembly.divergence_values_vjp(&hat, &areas, &divergence_bar);
+        for (total, extra) in hat_bar.iter_mut().zip(&div_hat_bar) {
+            for c in 0..3 {
+                total[c][0] += extra[c][0];
+                total[c][1] += extra[c][1];
+            }
+        }
+        let mut corner_bar = face_hat_gradients_vjp(&corner_lengths, &hat_bar);
+        for (total, extra) in corner_bar.iter_mut().zip(face_areas_vjp(&corner_lengths, &areas_bar)) {
+            for c in 0..3 {
+                total[c] += extra[c];
+            }
+        }
+        let gradient = corner_lengths_from_edges_vjp(&topology.face_edges, topology.num_edges(), &corner_bar);
+        directional_check(loss, &lengths, &gradient, seed ^ 10)?;
+    }
+
+    #[test]
     fn stiffness_vjp_from_values_to_positions(mesh in any_mesh(), seed in any::<u64>()) {
         let (topology, _) = setup(&mesh);
         let assembly = LaplacianAssembly::new(mesh.positions.len(), &mesh.faces);
