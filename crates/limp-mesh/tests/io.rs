@@ -123,7 +123,10 @@ fn colors_round_trip_in_every_ply_encoding() {
     write_ply_with_colors(&path, &mesh, &colors).unwrap();
     assert_eq!(read_ply_with_colors(&path).unwrap().colors, Some(colors.clone()));
     let error = write_ply_with_colors(&path, &mesh, &colors[1..]).unwrap_err();
-    assert!(matches!(error, MeshError::ColorCountMismatch { .. }), "{error}");
+    assert!(matches!(error.inner(), MeshError::ColorCountMismatch { .. }), "{error}");
+    assert!(error.to_string().contains("colored.ply"), "{error}");
+    // A refused write leaves the file as it was.
+    assert_eq!(read_ply_with_colors(&path).unwrap().colors, Some(colors.clone()));
 }
 
 #[test]
@@ -257,6 +260,48 @@ fn obj_reader_agrees_with_tobj_on_every_face() {
     assert_eq!(ours_corners, theirs);
     // Our reader keeps the unused sixth vertex and the file's vertex order; tobj does not.
     assert_eq!(ours.num_vertices(), 6);
+}
+
+// ============================================================================================
+// Files written by other tools (tests/data/reference.py, with plyfile and trimesh)
+// ============================================================================================
+
+/// The `.expected` file beside a reference file: exact positions, fan-triangulated faces and
+/// colors, as Python printed them.
+fn expected(name: &str) -> (TriMesh, Vec<[u8; 3]>) {
+    let path = format!("{}/tests/data/{name}.expected", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let (mut mesh, mut colors) = (TriMesh::default(), Vec::new());
+    for line in text.lines() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        match words[0] {
+            "v" => mesh.positions.push([1, 2, 3].map(|i| words[i].parse().unwrap())),
+            "f" => mesh.faces.push([1, 2, 3].map(|i| words[i].parse().unwrap())),
+            "c" => colors.push([1, 2, 3].map(|i| words[i].parse().unwrap())),
+            other => panic!("{path}: unknown line kind {other}"),
+        }
+    }
+    (mesh, colors)
+}
+
+#[test]
+fn files_written_by_plyfile_and_trimesh_read_exactly() {
+    for name in [
+        "plyfile_float_big_endian.ply",
+        "plyfile_double_ascii.ply",
+        "plyfile_short_little_endian.ply",
+        "trimesh.obj",
+        "trimesh.off",
+    ] {
+        let path = format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"));
+        let (mesh, colors) = expected(name);
+        assert_identical(&read_mesh(&path).unwrap(), &mesh, name);
+        if name.ends_with(".ply") {
+            let colored = read_ply_with_colors(&path).unwrap();
+            let want = (!colors.is_empty()).then_some(colors);
+            assert_eq!(colored.colors, want, "{name}: colors");
+        }
+    }
 }
 
 // ============================================================================================

@@ -142,6 +142,8 @@ pub fn read_ply_with_colors_from_bytes(bytes: &[u8]) -> Result<ColoredMesh, Mesh
 pub fn write_mesh(path: impl AsRef<Path>, mesh: &TriMesh) -> Result<(), MeshError> {
     let path = path.as_ref();
     let format = MeshFormat::of_path(path)?;
+    // Check before creating the file, so a refused mesh leaves an existing file untouched.
+    check_writable(mesh).map_err(|error| error.in_file(path))?;
     write_to_file(path, |writer| write_mesh_to_writer(writer, mesh, format))
 }
 
@@ -166,7 +168,9 @@ pub fn write_ply(
     encoding: PlyEncoding,
     colors: Option<&[[u8; 3]]>,
 ) -> Result<(), MeshError> {
-    write_to_file(path.as_ref(), |writer| write_ply_to_writer(writer, mesh, encoding, colors))
+    let path = path.as_ref();
+    ply::check(mesh, colors).map_err(|error| error.in_file(path))?;
+    write_to_file(path, |writer| write_ply_to_writer(writer, mesh, encoding, colors))
 }
 
 /// Writes a PLY in the given encoding to any writer (see [`write_ply`]).

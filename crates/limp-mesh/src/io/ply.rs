@@ -611,12 +611,8 @@ fn read_count(body: &mut impl Body, count: ScalarType) -> Result<usize, String> 
 // Writing
 // ============================================================================================
 
-pub(super) fn write(
-    writer: impl Write,
-    mesh: &TriMesh,
-    encoding: PlyEncoding,
-    colors: Option<&[[u8; 3]]>,
-) -> Result<(), MeshError> {
+/// What the PLY writer checks before writing anything.
+pub(super) fn check(mesh: &TriMesh, colors: Option<&[[u8; 3]]>) -> Result<(), MeshError> {
     check_writable(mesh)?;
     if let Some(colors) = colors
         && colors.len() != mesh.num_vertices()
@@ -626,6 +622,16 @@ pub(super) fn write(
             vertices: mesh.num_vertices(),
         });
     }
+    Ok(())
+}
+
+pub(super) fn write(
+    writer: impl Write,
+    mesh: &TriMesh,
+    encoding: PlyEncoding,
+    colors: Option<&[[u8; 3]]>,
+) -> Result<(), MeshError> {
+    check(mesh, colors)?;
     let mut writer = BufWriter::new(writer);
     // `int` is what most tools write and read; indices past its range need `uint`.
     let index_type = if mesh.num_vertices() <= i32::MAX as usize + 1 { "int" } else { "uint" };
