@@ -17,6 +17,8 @@
 //!   the refill.
 //! - [`GradientAssembly`]: the same for the intrinsic gradient `G` and the weak divergence.
 //! - [`IntrinsicDelaunay`]: intrinsic Delaunay flips on edge lengths with a tape and its VJP.
+//! - [`IntrinsicMollification`]: Sharp & Crane's uniform length shift that keeps
+//!   near-degenerate faces away from zero area, with its VJP.
 //! - [`CalculusError`]: what can be wrong with the caller's data, naming the face/edge/vertex.
 //!
 //! # Operators
@@ -79,7 +81,6 @@
 //!   an obtuse angle keeps its negative weight (fixing it needs vertex insertion, not flips), so
 //!   the maximum principle holds on closed meshes and away from such boundary edges.
 //! - The mixed Voronoi dual area has no VJP (the project's mass is barycentric).
-//! - Intrinsic mollification (Sharp & Crane 2020) is not implemented.
 //! - Single-threaded: callers parallelize over shapes.
 #![deny(missing_docs)]
 
@@ -89,6 +90,7 @@ mod gradient_assembly;
 mod intrinsic_delaunay;
 mod laplacian;
 mod mass;
+mod mollification;
 mod operators;
 mod topology;
 
@@ -105,6 +107,7 @@ pub use gradient_assembly::GradientAssembly;
 pub use intrinsic_delaunay::{DELAUNAY_TOLERANCE, IntrinsicDelaunay, IntrinsicDelaunayOptions};
 pub use laplacian::{LaplacianAssembly, cotan_laplacian, intrinsic_cotan_laplacian};
 pub use mass::{DualAreaKind, lumped_mass, lumped_mass_vjp, vertex_dual_areas};
+pub use mollification::{DEFAULT_MOLLIFY_FACTOR, IntrinsicMollification};
 pub use operators::{
     diagonal_matrix, edge_cotan_weights, edge_cotan_weights_vjp, exterior_derivative_0,
     exterior_derivative_1, extrinsic_divergence, extrinsic_gradient, hodge_star_0, hodge_star_1,

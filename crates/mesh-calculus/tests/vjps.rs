@@ -191,6 +191,30 @@ proptest! {
     }
 
     #[test]
+    fn mollification_then_cotans_vjp(mesh in any_mesh(), seed in any::<u64>()) {
+        let (topology, lengths) = setup(&mesh);
+        // A margin of 1.5 mean edge lengths is violated by some corner of every mesh here, so
+        // ε > 0 and its dependence on the lengths is exercised.
+        let relative_delta = 1.5;
+        let mollified = IntrinsicMollification::new(&topology.face_edges, &lengths, relative_delta).unwrap();
+        prop_assert!(mollified.epsilon > 0.0);
+        let mollified_corners = corner_lengths_from_edges(&topology.face_edges, &mollified.edge_lengths);
+        validate_corner_lengths(&mollified_corners).unwrap();
+        let weights: Vec<[f64; 3]> = {
+            let mut rng = Rng::new(seed);
+            (0..mesh.faces.len()).map(|_| [rng.symmetric(), rng.symmetric(), rng.symmetric()]).collect()
+        };
+        let loss = |l: &[f64]| -> f64 {
+            let m = IntrinsicMollification::new(&topology.face_edges, l, relative_delta).unwrap();
+            dot_triples(&weights, &corner_cotans(&corner_lengths_from_edges(&topology.face_edges, &m.edge_lengths)))
+        };
+        let corner_bar = corner_cotans_vjp(&mollified_corners, &weights);
+        let bar = corner_lengths_from_edges_vjp(&topology.face_edges, topology.num_edges(), &corner_bar);
+        let gradient = mollified.edge_lengths_vjp(&bar);
+        directional_check(loss, &lengths, &gradient, seed ^ 11)?;
+    }
+
+    #[test]
     fn stiffness_vjp_from_values_to_positions(mesh in any_mesh(), seed in any::<u64>()) {
         let (topology, _) = setup(&mesh);
         let assembly = LaplacianAssembly::new(mesh.positions.len(), &mesh.faces);
