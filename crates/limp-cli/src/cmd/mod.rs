@@ -1,0 +1,3 @@
+//! The subcommands of `limp`, one module each.
+
+pub mod decimate;

@@ -1,0 +1,36 @@
+//! `limp`: the command line of limp-rs. One subcommand per file in `cmd/`; this file is only
+//! the dispatch table.
+
+mod cmd;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// LIMP (Cosmo et al., ECCV 2020) in Rust: mesh preparation, training and evaluation tools.
+#[derive(Debug, Parser)]
+#[command(name = "limp", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Decimate a mesh, or a collection in correspondence, by quadric edge collapse.
+    Decimate(cmd::decimate::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Decimate(args) => cmd::decimate::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
