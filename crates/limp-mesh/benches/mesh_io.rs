@@ -1,6 +1,6 @@
 //! Reading and writing speed: a 7 000-vertex binary PLY (the FAUST scale), and the same mesh
-//! as ASCII PLY, OBJ and OFF. The files are generated in a temporary folder, from a seeded
-//! jittered torus.
+//! as ASCII PLY, OBJ and OFF; then validation and topology on that mesh. The files are
+//! generated in a temporary folder, from a seeded jittered torus.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use limp_mesh::generators::uv_torus;
@@ -59,6 +59,15 @@ fn bench_mesh_io(c: &mut Criterion) {
     group.finish();
 
     let _ = std::fs::remove_dir_all(&folder);
+
+    let mut group = c.benchmark_group("topology_7000_vertices");
+    group.throughput(Throughput::Elements(mesh.num_faces() as u64));
+    group.bench_function("validate", |b| b.iter(|| black_box(&mesh).validate().unwrap()));
+    group.bench_function("edges", |b| b.iter(|| black_box(&mesh).edges()));
+    group.bench_function("vertex_one_rings", |b| {
+        b.iter(|| black_box(&mesh).vertex_one_rings().unwrap())
+    });
+    group.finish();
 }
 
 criterion_group!(benches, bench_mesh_io);

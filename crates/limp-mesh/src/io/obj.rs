@@ -4,8 +4,10 @@
 //! This reader is our own rather than `tobj`'s: `tobj` renumbers vertices by first use, splits
 //! the file into one model per group or material and drops unused vertices, which would break
 //! the vertex correspondence (vertex i of one shape is vertex i of another) this project relies
-//! on, and it reports errors without a line number. The test `tests/obj_against_tobj.rs` checks
-//! that both readers agree on every face's corner positions.
+//! on, and it reports errors without a line number. The test
+//! `obj_reader_agrees_with_tobj_on_every_face` in `tests/io.rs` checks that both readers agree
+//! on every face's corner positions. Line continuations (`\` at the end of a line) are not
+//! supported.
 
 use std::io::Write;
 

@@ -98,6 +98,7 @@ pub(super) fn read(bytes: &[u8]) -> Result<TriMesh, MeshError> {
     }
 
     // === Faces
+    // A face line takes at least 8 bytes ("3 0 1 2\n"): the same bound for faces.
     let mut faces = Vec::with_capacity(num_faces.min(lines.rest().len() / 8));
     let mut polygon = Vec::new();
     for face in 0..num_faces {

@@ -243,6 +243,8 @@ impl Number {
     fn as_integer(self) -> Option<i64> {
         match self {
             Number::Integer(value) => Some(value),
+            // Below 2^53 every integer is a float and the cast is exact; larger values are no
+            // sensible count or index anyway.
             Number::Float(value) if value.fract() == 0.0 && value.abs() < 9.0e15 => {
                 Some(value as i64)
             }
@@ -764,6 +766,17 @@ mod tests {
         };
         assert_eq!((element.as_str(), *index), ("vertex", 1));
         assert_eq!(*offset, body_start + 25);
+    }
+
+    #[test]
+    fn ascii_body_errors_name_the_line() {
+        let mut file = triangle_header("ascii", "float", "uchar int");
+        file.extend_from_slice(b"0 0 0 0\n1 0 0 0\n0 1 0 0\n9 3 0 1 3\n0 1\n");
+        let error = read(&file).unwrap_err();
+        let MeshError::Parse { location, reason, .. } = &error else { panic!("{error}") };
+        // The header has 15 lines; the face is on line 19.
+        assert_eq!(*location, Location::Line(19), "{reason}");
+        assert!(reason.contains("out of range"), "{reason}");
     }
 
     #[test]
