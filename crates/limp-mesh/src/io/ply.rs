@@ -419,179 +419,165 @@ pub(super) fn read(bytes: &[u8]) -> Result<ColoredMesh, MeshError> {
 }
 
 fn read_body(header: &Header, body: &mut impl Body) -> Result<ColoredMesh, MeshError> {
-    let vertex_element = header.elements.iter().find(|element| element.name == "vertex");
-    let num_vertices = vertex_element.map_or(0, |element| element.count);
+    // The header gives the vertex count, so faces can be checked even when they come first.
+    let num_vertices = header
+        .elements
+        .iter()
+        .find(|element| element.name == "vertex")
+        .map_or(0, |element| element.count);
     if num_vertices > u32::MAX as usize {
         return Err(MeshError::TooManyVertices { count: num_vertices });
     }
-    let mut positions: Vec<[f64; 3]> = Vec::new();
-    let mut colors: Vec<[u8; 3]> = Vec::new();
-    let mut faces: Vec<[u32; 3]> = Vec::new();
-    let mut polygon: Vec<u32> = Vec::new();
-    let mut vertex_has_colors = false;
-
+    let mut positions = Vec::new();
+    let mut colors = None;
+    let mut faces = Vec::new();
     for element in &header.elements {
-        let name = element.name.as_str();
         match element.name.as_str() {
-            "vertex" => {
-                let mut slots = vec![VertexSlot::Unused; element.properties.len()];
-                for (axis, names) in [[&b"x"[..]], [b"y"], [b"z"]].iter().enumerate() {
-                    let found = find_scalar(element, names).ok_or_else(|| {
-                        header_error(
-                            header.end_line,
-                            format!(
-                                "the vertex element has no scalar property `{}`",
-                                ["x", "y", "z"][axis]
-                            ),
-                        )
-                    })?;
-                    slots[found] = VertexSlot::Coordinate(axis);
-                }
-                let color_names: [&[&[u8]]; 3] = [
-                    &[b"red", b"diffuse_red"],
-                    &[b"green", b"diffuse_green"],
-                    &[b"blue", b"diffuse_blue"],
-                ];
-                let color_slots: Vec<Option<usize>> =
-                    color_names.iter().map(|names| find_scalar(element, names)).collect();
-                let has_colors = color_slots.iter().all(Option::is_some);
-                vertex_has_colors = has_colors;
-                if has_colors {
-                    for (channel, found) in color_slots.iter().enumerate() {
-                        slots[found.unwrap_or_default()] = VertexSlot::Color(channel);
-                    }
-                    colors.reserve(element.count.min(body.capacity_bound(element)));
-                }
-                positions.reserve(element.count.min(body.capacity_bound(element)));
-                for index in 0..element.count {
-                    let mut position = [0.0; 3];
-                    let mut color = [0u8; 3];
-                    for (property, slot) in element.properties.iter().zip(&slots) {
-                        match property.kind {
-                            PropertyKind::Scalar(scalar) => {
-                                let value = body
-                                    .scalar(scalar)
-                                    .map_err(|reason| body.fail(name, index, reason))?;
-                                match *slot {
-                                    VertexSlot::Coordinate(axis) => {
-                                        let coordinate = value.as_f64();
-                                        if !coordinate.is_finite() {
-                                            let reason = format!(
-                                                "vertex {index} has a non-finite coordinate {coordinate}"
-                                            );
-                                            return Err(body.fail(name, index, reason));
-                                        }
-                                        position[axis] = coordinate;
-                                    }
-                                    VertexSlot::Color(channel) => {
-                                        color[channel] = value.as_color_channel()
-                                    }
-                                    VertexSlot::Unused => {}
-                                }
-                            }
-                            PropertyKind::List { count, item } => {
-                                let length = read_count(body, count)
-                                    .map_err(|reason| body.fail(name, index, reason))?;
-                                body.skip(item, length)
-                                    .map_err(|reason| body.fail(name, index, reason))?;
-                            }
-                        }
-                    }
-                    positions.push(position);
-                    if has_colors {
-                        colors.push(color);
-                    }
-                }
-            }
-            "face" => {
-                let indices = element
-                    .properties
-                    .iter()
-                    .position(|property| {
-                        matches!(property.kind, PropertyKind::List { .. })
-                            && (property.name == b"vertex_indices"
-                                || property.name == b"vertex_index")
-                    })
-                    .ok_or_else(|| {
-                        header_error(
-                            header.end_line,
-                            "the face element has no list property `vertex_indices`",
-                        )
-                    })?;
-                faces.reserve(element.count.min(body.capacity_bound(element)));
-                for index in 0..element.count {
-                    for (property_index, property) in element.properties.iter().enumerate() {
-                        match property.kind {
-                            PropertyKind::Scalar(scalar) => {
-                                body.scalar(scalar)
-                                    .map_err(|reason| body.fail(name, index, reason))?;
-                            }
-                            PropertyKind::List { count, item } => {
-                                let length = read_count(body, count)
-                                    .map_err(|reason| body.fail(name, index, reason))?;
-                                if property_index != indices {
-                                    body.skip(item, length)
-                                        .map_err(|reason| body.fail(name, index, reason))?;
-                                    continue;
-                                }
-                                if length < 3 {
-                                    return Err(body.fail(
-                                        name,
-                                        index,
-                                        format!(
-                                            "face {index} has {length} corners, at least 3 needed"
-                                        ),
-                                    ));
-                                }
-                                polygon.clear();
-                                for _ in 0..length {
-                                    let value = body
-                                        .scalar(item)
-                                        .map_err(|reason| body.fail(name, index, reason))?;
-                                    let vertex = value
-                                        .as_integer()
-                                        .filter(|&vertex| vertex >= 0 && (vertex as u64) < num_vertices as u64)
-                                        .ok_or_else(|| {
-                                            let reason = format!(
-                                                "face {index}: vertex index {} out of range ({num_vertices} vertices)",
-                                                value.as_f64()
-                                            );
-                                            body.fail(name, index, reason)
-                                        })?;
-                                    polygon.push(vertex as u32);
-                                }
-                                push_fan(&polygon, &mut faces);
-                            }
-                        }
-                    }
-                }
-            }
-            _ => {
-                if element.properties.is_empty() {
-                    // Instances without properties take no bytes: nothing to read, however many.
-                    continue;
-                }
-                for index in 0..element.count {
-                    for property in &element.properties {
-                        match property.kind {
-                            PropertyKind::Scalar(scalar) => {
-                                body.skip(scalar, 1)
-                                    .map_err(|reason| body.fail(name, index, reason))?;
-                            }
-                            PropertyKind::List { count, item } => {
-                                let length = read_count(body, count)
-                                    .map_err(|reason| body.fail(name, index, reason))?;
-                                body.skip(item, length)
-                                    .map_err(|reason| body.fail(name, index, reason))?;
-                            }
-                        }
-                    }
-                }
-            }
+            "vertex" => colors = read_vertices(header, element, body, &mut positions)?,
+            "face" => read_faces(header, element, body, num_vertices, &mut faces)?,
+            _ => for_each_instance(element, body, |body, _| skip_properties(body, element))?,
         }
     }
-    let colors = vertex_has_colors.then_some(colors);
     Ok(ColoredMesh { mesh: TriMesh::new(positions, faces), colors })
+}
+
+/// Runs `read_instance` on each instance of an element, giving its errors their location.
+fn for_each_instance<B: Body>(
+    element: &Element,
+    body: &mut B,
+    mut read_instance: impl FnMut(&mut B, usize) -> Result<(), String>,
+) -> Result<(), MeshError> {
+    if element.properties.is_empty() {
+        // Instances without properties take no bytes: nothing to read, however many.
+        return Ok(());
+    }
+    for index in 0..element.count {
+        read_instance(body, index).map_err(|reason| body.fail(&element.name, index, reason))?;
+    }
+    Ok(())
+}
+
+fn skip_property(body: &mut impl Body, property: &Property) -> Result<(), String> {
+    match property.kind {
+        PropertyKind::Scalar(scalar) => body.skip(scalar, 1),
+        PropertyKind::List { count, item } => {
+            let length = read_count(body, count)?;
+            body.skip(item, length)
+        }
+    }
+}
+
+fn skip_properties(body: &mut impl Body, element: &Element) -> Result<(), String> {
+    element.properties.iter().try_for_each(|property| skip_property(body, property))
+}
+
+/// Reads the vertex element into `positions`; returns its colors when it has them.
+fn read_vertices(
+    header: &Header,
+    element: &Element,
+    body: &mut impl Body,
+    positions: &mut Vec<[f64; 3]>,
+) -> Result<Option<Vec<[u8; 3]>>, MeshError> {
+    // === What each property is for
+    let mut slots = vec![VertexSlot::Unused; element.properties.len()];
+    for (axis, name) in ["x", "y", "z"].into_iter().enumerate() {
+        let found = find_scalar(element, &[name.as_bytes()]).ok_or_else(|| {
+            let reason = format!("the vertex element has no scalar property `{name}`");
+            header_error(header.end_line, reason)
+        })?;
+        slots[found] = VertexSlot::Coordinate(axis);
+    }
+    let color_names: [&[&[u8]]; 3] =
+        [&[b"red", b"diffuse_red"], &[b"green", b"diffuse_green"], &[b"blue", b"diffuse_blue"]];
+    let color_slots = color_names.map(|names| find_scalar(element, names));
+    let mut colors = None;
+    if let [Some(red), Some(green), Some(blue)] = color_slots {
+        for (channel, slot) in [red, green, blue].into_iter().enumerate() {
+            slots[slot] = VertexSlot::Color(channel);
+        }
+        colors = Some(Vec::with_capacity(element.count.min(body.capacity_bound(element))));
+    }
+
+    // === Instances
+    positions.reserve(element.count.min(body.capacity_bound(element)));
+    for_each_instance(element, body, |body, index| {
+        let mut position = [0.0; 3];
+        let mut color = [0u8; 3];
+        for (property, slot) in element.properties.iter().zip(&slots) {
+            match (property.kind, *slot) {
+                (PropertyKind::Scalar(scalar), VertexSlot::Coordinate(axis)) => {
+                    let coordinate = body.scalar(scalar)?.as_f64();
+                    if !coordinate.is_finite() {
+                        return Err(format!(
+                            "vertex {index} has a non-finite coordinate {coordinate}"
+                        ));
+                    }
+                    position[axis] = coordinate;
+                }
+                (PropertyKind::Scalar(scalar), VertexSlot::Color(channel)) => {
+                    color[channel] = body.scalar(scalar)?.as_color_channel();
+                }
+                _ => skip_property(body, property)?,
+            }
+        }
+        positions.push(position);
+        if let Some(colors) = colors.as_mut() {
+            colors.push(color);
+        }
+        Ok(())
+    })?;
+    Ok(colors)
+}
+
+/// Reads the face element into `faces`, triangulating polygons as fans.
+fn read_faces(
+    header: &Header,
+    element: &Element,
+    body: &mut impl Body,
+    num_vertices: usize,
+    faces: &mut Vec<[u32; 3]>,
+) -> Result<(), MeshError> {
+    let is_indices = |property: &Property| {
+        matches!(property.kind, PropertyKind::List { .. })
+            && (property.name == b"vertex_indices" || property.name == b"vertex_index")
+    };
+    let indices = element.properties.iter().position(is_indices).ok_or_else(|| {
+        header_error(header.end_line, "the face element has no list property `vertex_indices`")
+    })?;
+    faces.reserve(element.count.min(body.capacity_bound(element)));
+    let mut polygon = Vec::new();
+    for_each_instance(element, body, |body, index| {
+        for (property_index, property) in element.properties.iter().enumerate() {
+            let PropertyKind::List { count, item } = property.kind else {
+                skip_property(body, property)?;
+                continue;
+            };
+            if property_index != indices {
+                skip_property(body, property)?;
+                continue;
+            }
+            let length = read_count(body, count)?;
+            if length < 3 {
+                return Err(format!("face {index} has {length} corners, at least 3 needed"));
+            }
+            polygon.clear();
+            for _ in 0..length {
+                let value = body.scalar(item)?;
+                let vertex = value
+                    .as_integer()
+                    .filter(|&vertex| vertex >= 0 && (vertex as u64) < num_vertices as u64)
+                    .ok_or_else(|| {
+                        format!(
+                            "face {index}: vertex index {} out of range ({num_vertices} vertices)",
+                            value.as_f64()
+                        )
+                    })?;
+                polygon.push(vertex as u32);
+            }
+            push_fan(&polygon, faces);
+        }
+        Ok(())
+    })
 }
 
 fn find_scalar(element: &Element, names: &[&[u8]]) -> Option<usize> {
