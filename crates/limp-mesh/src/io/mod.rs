@@ -93,7 +93,8 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<TriMesh, MeshError> {
 /// validation error names the file ([`MeshError::InFile`]).
 ///
 /// `read_mesh_checked(path, &ValidationOptions::strict())` accepts exactly the meshes the
-/// geometry crates assume; [`ValidationOptions::repair_all`] cleans up common defects.
+/// geometry crates assume; [`ValidationOptions::repair_all`](crate::ValidationOptions::repair_all)
+/// cleans up common defects.
 pub fn read_mesh_checked(
     path: impl AsRef<Path>,
     options: &crate::ValidationOptions,
