@@ -46,7 +46,7 @@ pub struct Moments {
 }
 
 /// Adam state: hyperparameters, step count, moments by tensor name.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Adam {
     /// Hyperparameters.
     pub config: AdamConfig,
@@ -54,12 +54,20 @@ pub struct Adam {
     pub steps: u64,
     /// Moments by tensor name (created at the first update of each tensor).
     pub moments: BTreeMap<String, Moments>,
+    /// Reused host buffers (value, gradient), so that steps do not page-fault fresh memory.
+    scratch: (Vec<f32>, Vec<f32>),
+}
+
+impl PartialEq for Adam {
+    fn eq(&self, other: &Self) -> bool {
+        self.config == other.config && self.steps == other.steps && self.moments == other.moments
+    }
 }
 
 impl Adam {
     /// A fresh optimizer.
     pub fn new(config: AdamConfig) -> Self {
-        Self { config, steps: 0, moments: BTreeMap::new() }
+        Self { config, steps: 0, moments: BTreeMap::new(), scratch: (Vec::new(), Vec::new()) }
     }
 
     /// One update of every trainable, non-empty tensor of `model` with its gradient in
@@ -99,10 +107,11 @@ impl<D: Device<f32>> TensorVisitor<f32, D> for AdamVisitor<'_, D> {
         if !options.do_gradient_update || length == 0 {
             return Ok(None);
         }
-        let mut gradient = vec![0.0f32; length];
-        self.gradients.get(&*parameter).copy_into(&mut gradient);
-        let mut values = vec![0.0f32; length];
-        parameter.copy_into(&mut values);
+        let (values, gradient) = &mut self.adam.scratch;
+        values.resize(length, 0.0);
+        gradient.resize(length, 0.0);
+        self.gradients.get(&*parameter).copy_into(gradient);
+        parameter.copy_into(values);
         let config = self.adam.config;
         let moments = self
             .adam
@@ -115,7 +124,8 @@ impl<D: Device<f32>> TensorVisitor<f32, D> for AdamVisitor<'_, D> {
         let step = self.adam.steps as i32;
         let step_size = (config.learning_rate / (1.0 - config.beta1.powi(step))) as f32;
         let correction = (1.0 - config.beta2.powi(step)).sqrt() as f32;
-        let (beta1, beta2, epsilon) = (config.beta1 as f32, config.beta2 as f32, config.epsilon as f32);
+        let (beta1, beta2, epsilon) =
+            (config.beta1 as f32, config.beta2 as f32, config.epsilon as f32);
         values
             .par_iter_mut()
             .zip(moments.first.par_iter_mut())
@@ -126,7 +136,7 @@ impl<D: Device<f32>> TensorVisitor<f32, D> for AdamVisitor<'_, D> {
                 *second = beta2 * *second + (1.0 - beta2) * g * g;
                 *value -= step_size * *first / (second.sqrt() / correction + epsilon);
             });
-        parameter.copy_from(&values);
+        parameter.copy_from(values);
         Ok(None)
     }
 }

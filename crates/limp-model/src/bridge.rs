@@ -29,7 +29,10 @@ fn check_gradient_length(gradient: &[f64], expected: usize) {
 /// `loss` receives `x` row-major as f64 and returns `(value, ∂value/∂x)` of the same length.
 /// Returns the scalar on the tape and the f64 value. Panics if the gradient has the wrong
 /// length (validate user callbacks before they reach here, as `DfdxVae` does).
-pub fn external_loss_custom_op<T, F, E>(x: Matrix<Cpu, T>, loss: F) -> Result<(Scalar<Cpu, T>, f64), E>
+pub fn external_loss_custom_op<T, F, E>(
+    x: Matrix<Cpu, T>,
+    loss: F,
+) -> Result<(Scalar<Cpu, T>, f64), E>
 where
     T: Tape<f32, Cpu>,
     F: FnOnce(&[f64]) -> Result<ExternalValue, E>,
@@ -55,7 +58,10 @@ where
 /// External loss through the surrogate `Σ x ⊙ G + (loss − Σ x ⊙ G)` (any device).
 ///
 /// Same contract as [`external_loss_custom_op`].
-pub fn external_loss_surrogate<D, T, F, E>(x: Matrix<D, T>, loss: F) -> Result<(Scalar<D, T>, f64), E>
+pub fn external_loss_surrogate<D, T, F, E>(
+    x: Matrix<D, T>,
+    loss: F,
+) -> Result<(Scalar<D, T>, f64), E>
 where
     D: Device<f32>,
     T: Tape<f32, D>,

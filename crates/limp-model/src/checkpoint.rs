@@ -11,13 +11,13 @@ use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use ::safetensors::tensor::{Dtype as SafeDtype, SafeTensors, TensorView};
 use dfdx::nn::tensor_collection::{
     RecursiveWalker, TensorCollection, TensorOptions, TensorVisitor, ViewTensorMut, ViewTensorName,
     ViewTensorRef,
 };
 use dfdx::prelude::*;
 use rand_chacha::ChaCha8Rng;
-use ::safetensors::tensor::{Dtype as SafeDtype, SafeTensors, TensorView};
 
 use crate::adam::{Adam, AdamConfig, Moments};
 use crate::config::ModelConfig;
@@ -74,7 +74,11 @@ impl<D: Device<f32>> TensorVisitor<f32, D> for Collect {
         if length > 0 {
             let mut values = vec![0.0; length];
             tensor.copy_into(&mut values);
-            self.tensors.push(NamedTensor { name, shape: tensor.shape().concrete().into(), values });
+            self.tensors.push(NamedTensor {
+                name,
+                shape: tensor.shape().concrete().into(),
+                values,
+            });
         }
         Ok(None)
     }
@@ -83,7 +87,8 @@ impl<D: Device<f32>> TensorVisitor<f32, D> for Collect {
 /// Copies every non-empty tensor of `model` to the host, in visiting order.
 pub fn collect_tensors<M: TensorCollection<f32, D>, D: Device<f32>>(model: &M) -> Vec<NamedTensor> {
     let mut visitor = Collect { tensors: Vec::new() };
-    let result = M::iter_tensors(&mut RecursiveWalker { m: (model, String::new()), f: &mut visitor });
+    let result =
+        M::iter_tensors(&mut RecursiveWalker { m: (model, String::new()), f: &mut visitor });
     if let Err(never) = result {
         match never {}
     }
@@ -113,7 +118,10 @@ impl<D: Device<f32>> TensorVisitor<f32, D> for Restore<'_> {
         };
         let shape: Vec<usize> = tensor.shape().concrete().into();
         if stored.shape != shape {
-            return Err((name, format!("shape {:?} in the file, {:?} in the model", stored.shape, shape)));
+            return Err((
+                name,
+                format!("shape {:?} in the file, {:?} in the model", stored.shape, shape),
+            ));
         }
         tensor.copy_from(&stored.values);
         Ok(None)
@@ -126,7 +134,8 @@ pub fn restore_tensors<M: TensorCollection<f32, D>, D: Device<f32>>(
     model: &mut M,
     tensors: &[NamedTensor],
 ) -> Result<(), (String, String)> {
-    let by_name: HashMap<&str, &NamedTensor> = tensors.iter().map(|tensor| (tensor.name.as_str(), tensor)).collect();
+    let by_name: HashMap<&str, &NamedTensor> =
+        tensors.iter().map(|tensor| (tensor.name.as_str(), tensor)).collect();
     let mut visitor = Restore { tensors: &by_name };
     M::iter_tensors(&mut RecursiveWalker { m: (model, String::new()), f: &mut visitor })?;
     Ok(())
@@ -149,7 +158,11 @@ pub fn write_checkpoint(path: &Path, contents: &CheckpointContents) -> Result<()
     // === Tensors: model, then Adam's moments.
     let mut entries: Vec<(String, Vec<usize>, Vec<u8>)> = Vec::new();
     for tensor in &contents.tensors {
-        entries.push((format!("model.{}", tensor.name), tensor.shape.clone(), to_bytes(&tensor.values)));
+        entries.push((
+            format!("model.{}", tensor.name),
+            tensor.shape.clone(),
+            to_bytes(&tensor.values),
+        ));
     }
     for (name, moments) in &contents.adam.moments {
         let length = vec![moments.first.len()];
@@ -159,7 +172,8 @@ pub fn write_checkpoint(path: &Path, contents: &CheckpointContents) -> Result<()
     let views: Vec<(String, TensorView<'_>)> = entries
         .iter()
         .map(|(name, shape, bytes)| {
-            let view = TensorView::new(SafeDtype::F32, shape.clone(), bytes).expect("byte length matches the shape");
+            let view = TensorView::new(SafeDtype::F32, shape.clone(), bytes)
+                .expect("byte length matches the shape");
             (name.clone(), view)
         })
         .collect();
@@ -196,12 +210,24 @@ pub fn write_checkpoint(path: &Path, contents: &CheckpointContents) -> Result<()
     })
 }
 
-fn metadata_entry<'a>(path: &Path, metadata: &'a HashMap<String, String>, key: &str) -> Result<&'a str, CheckpointError> {
-    metadata.get(key).map(String::as_str).ok_or_else(|| format_error(path, format!("metadata `{key}` is missing")))
+fn metadata_entry<'a>(
+    path: &Path,
+    metadata: &'a HashMap<String, String>,
+    key: &str,
+) -> Result<&'a str, CheckpointError> {
+    metadata
+        .get(key)
+        .map(String::as_str)
+        .ok_or_else(|| format_error(path, format!("metadata `{key}` is missing")))
 }
 
-fn parse_json<T: serde::de::DeserializeOwned>(path: &Path, key: &str, text: &str) -> Result<T, CheckpointError> {
-    serde_json::from_str(text).map_err(|error| format_error(path, format!("metadata `{key}`: {error}")))
+fn parse_json<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    key: &str,
+    text: &str,
+) -> Result<T, CheckpointError> {
+    serde_json::from_str(text)
+        .map_err(|error| format_error(path, format!("metadata `{key}`: {error}")))
 }
 
 fn parse_number(path: &Path, key: &str, text: &str) -> Result<u64, CheckpointError> {
@@ -214,7 +240,10 @@ fn read_header(path: &Path, bytes: &[u8]) -> Result<HashMap<String, String>, Che
     let metadata = metadata.metadata().clone().ok_or_else(|| format_error(path, "no metadata"))?;
     let format = metadata_entry(path, &metadata, "format")?;
     if format != CHECKPOINT_FORMAT {
-        return Err(format_error(path, format!("format `{format}`, expected `{CHECKPOINT_FORMAT}`")));
+        return Err(format_error(
+            path,
+            format!("format `{format}`, expected `{CHECKPOINT_FORMAT}`"),
+        ));
     }
     Ok(metadata)
 }
@@ -230,9 +259,12 @@ pub fn read_checkpoint_config(path: &Path) -> Result<ModelConfig, CheckpointErro
 pub fn read_checkpoint(path: &Path) -> Result<CheckpointContents, CheckpointError> {
     let bytes = std::fs::read(path).map_err(io_error(path))?;
     let metadata = read_header(path, &bytes)?;
-    let config: ModelConfig = parse_json(path, "config", metadata_entry(path, &metadata, "config")?)?;
-    let adam_config: AdamConfig = parse_json(path, "adam_config", metadata_entry(path, &metadata, "adam_config")?)?;
-    let adam_steps = parse_number(path, "adam_steps", metadata_entry(path, &metadata, "adam_steps")?)?;
+    let config: ModelConfig =
+        parse_json(path, "config", metadata_entry(path, &metadata, "config")?)?;
+    let adam_config: AdamConfig =
+        parse_json(path, "adam_config", metadata_entry(path, &metadata, "adam_config")?)?;
+    let adam_steps =
+        parse_number(path, "adam_steps", metadata_entry(path, &metadata, "adam_steps")?)?;
     let step = parse_number(path, "step", metadata_entry(path, &metadata, "step")?)?;
     let mode: Mode = parse_json(path, "mode", metadata_entry(path, &metadata, "mode")?)?;
     let rng: ChaCha8Rng = parse_json(path, "rng", metadata_entry(path, &metadata, "rng")?)?;
@@ -256,13 +288,21 @@ pub fn read_checkpoint(path: &Path) -> Result<CheckpointContents, CheckpointErro
             .map(|chunk| f32::from_le_bytes([chunk[0], chunk[1], chunk[2], chunk[3]]))
             .collect();
         if let Some(name) = key.strip_prefix("model.") {
-            tensors.push(NamedTensor { name: name.to_owned(), shape: view.shape().to_vec(), values });
+            tensors.push(NamedTensor {
+                name: name.to_owned(),
+                shape: view.shape().to_vec(),
+                values,
+            });
         } else if let Some(name) = key.strip_prefix("adam_first.") {
             firsts.insert(name.to_owned(), values);
         } else if let Some(name) = key.strip_prefix("adam_second.") {
             seconds.insert(name.to_owned(), values);
         } else {
-            return Err(CheckpointError::Tensor { path: path.to_path_buf(), name: key, reason: "unknown key".into() });
+            return Err(CheckpointError::Tensor {
+                path: path.to_path_buf(),
+                name: key,
+                reason: "unknown key".into(),
+            });
         }
     }
     let mut moments = BTreeMap::new();
@@ -290,7 +330,9 @@ pub fn read_checkpoint(path: &Path) -> Result<CheckpointContents, CheckpointErro
             reason: "missing".into(),
         });
     }
-    let adam = Adam { config: adam_config, steps: adam_steps, moments };
+    let mut adam = Adam::new(adam_config);
+    adam.steps = adam_steps;
+    adam.moments = moments;
     Ok(CheckpointContents { config, adam, step, mode, rng, tensors })
 }
 
@@ -314,7 +356,11 @@ impl<D: Device<f32>> TensorVisitor<f32, D> for CollectGradients<'_, D> {
         if options.do_gradient_update && length > 0 {
             let mut values = vec![0.0; length];
             self.gradients.get(tensor).copy_into(&mut values);
-            self.tensors.push(NamedTensor { name, shape: tensor.shape().concrete().into(), values });
+            self.tensors.push(NamedTensor {
+                name,
+                shape: tensor.shape().concrete().into(),
+                values,
+            });
         }
         Ok(None)
     }
@@ -327,7 +373,8 @@ pub fn collect_gradients<M: TensorCollection<f32, D>, D: Device<f32>>(
     gradients: &Gradients<f32, D>,
 ) -> Vec<NamedTensor> {
     let mut visitor = CollectGradients { gradients, tensors: Vec::new() };
-    let result = M::iter_tensors(&mut RecursiveWalker { m: (model, String::new()), f: &mut visitor });
+    let result =
+        M::iter_tensors(&mut RecursiveWalker { m: (model, String::new()), f: &mut visitor });
     if let Err(never) = result {
         match never {}
     }

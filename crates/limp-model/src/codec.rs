@@ -48,7 +48,10 @@ impl DecodedCode {
 
     /// `(1−α) z_i + α z_j` in both blocks.
     pub fn interpolation(i: usize, j: usize, alpha: f32) -> Self {
-        Self { intrinsic: vec![(i, 1.0 - alpha), (j, alpha)], extrinsic: vec![(i, 1.0 - alpha), (j, alpha)] }
+        Self {
+            intrinsic: vec![(i, 1.0 - alpha), (j, alpha)],
+            extrinsic: vec![(i, 1.0 - alpha), (j, alpha)],
+        }
     }
 
     /// `z_int` interpolated, `z_ext` of `i` (the disentanglement of intrinsic codes).

@@ -153,15 +153,22 @@ impl ModelConfig {
     pub fn preset(preset: Preset, num_points: usize) -> Self {
         let (transform, point, fc, latent, decoder) = match preset {
             Preset::Faust => (
-                Some(SpatialTransformConfig { point_widths: vec![64, 128, 512], fc_widths: vec![256] }),
+                Some(SpatialTransformConfig {
+                    point_widths: vec![64, 128, 512],
+                    fc_widths: vec![256],
+                }),
                 vec![32, 128, 256, 512],
                 vec![256, 128],
                 LatentSplit { intrinsic: 96, extrinsic: 32 },
                 vec![1024, 2048],
             ),
-            Preset::Coma => {
-                (None, vec![64, 128], vec![64], LatentSplit { intrinsic: 24, extrinsic: 8 }, vec![256])
-            }
+            Preset::Coma => (
+                None,
+                vec![64, 128],
+                vec![64],
+                LatentSplit { intrinsic: 24, extrinsic: 8 },
+                vec![256],
+            ),
             Preset::Small => (
                 None,
                 vec![64, 64, 128],
@@ -197,17 +204,17 @@ impl ModelConfig {
             preset: String,
             num_points: usize,
         }
-        let table: toml::Table =
-            toml::from_str(text).map_err(|error| ConfigError::Toml { message: error.to_string() })?;
+        let table: toml::Table = toml::from_str(text)
+            .map_err(|error| ConfigError::Toml { message: error.to_string() })?;
         let config = if table.contains_key("preset") {
-            let only: PresetOnly = table
-                .try_into()
-                .map_err(|error: toml::de::Error| ConfigError::Toml { message: error.to_string() })?;
+            let only: PresetOnly = table.try_into().map_err(|error: toml::de::Error| {
+                ConfigError::Toml { message: error.to_string() }
+            })?;
             Self::preset(Preset::from_name(&only.preset)?, only.num_points)
         } else {
-            table
-                .try_into()
-                .map_err(|error: toml::de::Error| ConfigError::Toml { message: error.to_string() })?
+            table.try_into().map_err(|error: toml::de::Error| ConfigError::Toml {
+                message: error.to_string(),
+            })?
         };
         config.validate()?;
         Ok(config)
@@ -222,7 +229,10 @@ impl ModelConfig {
     /// ≥ 1, finite batch-norm constants, a LeakyReLU slope in `[0, 1)`.
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.num_points == 0 {
-            return Err(ConfigError::Invalid { field: "num_points".into(), reason: "must be ≥ 1".into() });
+            return Err(ConfigError::Invalid {
+                field: "num_points".into(),
+                reason: "must be ≥ 1".into(),
+            });
         }
         if self.latent.intrinsic == 0 || self.latent.extrinsic == 0 {
             return Err(ConfigError::Invalid {
@@ -241,7 +251,10 @@ impl ModelConfig {
         }
         for (field, widths, needs_one) in stacks {
             if needs_one && widths.is_empty() {
-                return Err(ConfigError::Invalid { field: field.into(), reason: "needs ≥ 1 layer".into() });
+                return Err(ConfigError::Invalid {
+                    field: field.into(),
+                    reason: "needs ≥ 1 layer".into(),
+                });
             }
             if widths.len() > MAX_STACK_DEPTH {
                 return Err(ConfigError::Invalid {
@@ -289,7 +302,12 @@ impl ModelConfig {
     }
 }
 
-fn diff_values(path: &str, left: &serde_json::Value, right: &serde_json::Value, out: &mut Vec<String>) {
+fn diff_values(
+    path: &str,
+    left: &serde_json::Value,
+    right: &serde_json::Value,
+    out: &mut Vec<String>,
+) {
     match (left, right) {
         (serde_json::Value::Object(a), serde_json::Value::Object(b)) => {
             let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();

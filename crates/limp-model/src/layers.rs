@@ -48,11 +48,21 @@ pub struct Dense<D: Storage<f32>> {
 impl<D: ModelDevice> Dense<D> {
     /// PyTorch's default initialization: weight and bias uniform in `±1/√inputs`, drawn from
     /// `rng` (so that a seed fixes the model).
-    pub fn new(device: &D, inputs: usize, outputs: usize, with_bias: bool, rng: &mut ChaCha8Rng) -> Self {
+    pub fn new(
+        device: &D,
+        inputs: usize,
+        outputs: usize,
+        with_bias: bool,
+        rng: &mut ChaCha8Rng,
+    ) -> Self {
         let bound = 1.0 / (inputs.max(1) as f32).sqrt();
-        let weight: Vec<f32> = (0..inputs * outputs).map(|_| rng.gen_range(-bound..bound)).collect();
-        let bias: Vec<f32> =
-            if with_bias { (0..outputs).map(|_| rng.gen_range(-bound..bound)).collect() } else { Vec::new() };
+        let weight: Vec<f32> =
+            (0..inputs * outputs).map(|_| rng.gen_range(-bound..bound)).collect();
+        let bias: Vec<f32> = if with_bias {
+            (0..outputs).map(|_| rng.gen_range(-bound..bound)).collect()
+        } else {
+            Vec::new()
+        };
         let bias_length = bias.len();
         Self {
             weight: device.tensor_from_vec(weight, (outputs, inputs)),
@@ -84,7 +94,12 @@ impl<D: ModelDevice> Dense<D> {
     }
 
     /// `activation(x Wᵀ + b)`.
-    pub fn forward<T: Tape<f32, D>>(&self, x: Matrix<D, T>, activation: Activation, kernels: Kernels) -> Matrix<D, T> {
+    pub fn forward<T: Tape<f32, D>>(
+        &self,
+        x: Matrix<D, T>,
+        activation: Activation,
+        kernels: Kernels,
+    ) -> Matrix<D, T> {
         D::bias_activation(self.linear(x), &self.bias, activation, kernels)
     }
 }
@@ -159,8 +174,14 @@ impl<D: ModelDevice> BatchNorm<D> {
             Mode::Train => {
                 let rows = x.shape().0;
                 assert!(rows >= 2, "batch norm in training mode needs ≥ 2 rows");
-                let (y, statistics) =
-                    D::batch_norm_train(x, &self.scale, &self.shift, epsilon, activation, run.kernels);
+                let (y, statistics) = D::batch_norm_train(
+                    x,
+                    &self.scale,
+                    &self.shift,
+                    epsilon,
+                    activation,
+                    run.kernels,
+                );
                 let momentum = run.batch_norm.momentum;
                 let correction = rows as f32 / (rows - 1) as f32;
                 let mean: Vec<f32> = self
@@ -175,7 +196,9 @@ impl<D: ModelDevice> BatchNorm<D> {
                     .as_vec()
                     .iter()
                     .zip(&statistics.variance)
-                    .map(|(running, batch)| (1.0 - momentum) * running + momentum * batch * correction)
+                    .map(|(running, batch)| {
+                        (1.0 - momentum) * running + momentum * batch * correction
+                    })
                     .collect();
                 self.running_mean.copy_from(&mean);
                 self.running_variance.copy_from(&variance);
@@ -265,7 +288,11 @@ impl<D: ModelDevice> LayerStack<D> {
         let mut norms = Vec::with_capacity(MAX_STACK_DEPTH);
         for spec in specs {
             layers.push(Dense::new(device, spec.inputs, spec.outputs, !spec.batch_norm, rng));
-            norms.push(if spec.batch_norm { BatchNorm::new(device, spec.outputs) } else { BatchNorm::empty(device) });
+            norms.push(if spec.batch_norm {
+                BatchNorm::new(device, spec.outputs)
+            } else {
+                BatchNorm::empty(device)
+            });
         }
         while layers.len() < MAX_STACK_DEPTH {
             layers.push(Dense::empty(device));
@@ -275,10 +302,19 @@ impl<D: ModelDevice> LayerStack<D> {
     }
 
     /// Applies the layers of `specs` (which must be the ones the stack was built with).
-    pub fn forward<T: Tape<f32, D>>(&mut self, mut x: Matrix<D, T>, specs: &[LayerSpec], run: &RunOptions) -> Matrix<D, T> {
+    pub fn forward<T: Tape<f32, D>>(
+        &mut self,
+        mut x: Matrix<D, T>,
+        specs: &[LayerSpec],
+        run: &RunOptions,
+    ) -> Matrix<D, T> {
         for (index, spec) in specs.iter().enumerate() {
             let layer = &self.layers[index];
-            assert_eq!(layer.size(), (spec.inputs, spec.outputs), "stack layer {index} does not match its spec");
+            assert_eq!(
+                layer.size(),
+                (spec.inputs, spec.outputs),
+                "stack layer {index} does not match its spec"
+            );
             if spec.batch_norm {
                 let linear = layer.linear(x);
                 x = self.norms[index].forward(linear, spec.activation, run);
@@ -294,8 +330,10 @@ impl<D: ModelDevice> TensorCollection<f32, D> for LayerStack<D> {
     type To<E2: Dtype, D2: Device<E2>> = ();
 
     fn iter_tensors<V: ModuleVisitor<Self, f32, D>>(visitor: &mut V) -> Result<Option<()>, V::Err> {
-        let layer_names: Vec<String> = (0..MAX_STACK_DEPTH).map(|index| format!("layer{index}")).collect();
-        let norm_names: Vec<String> = (0..MAX_STACK_DEPTH).map(|index| format!("norm{index}")).collect();
+        let layer_names: Vec<String> =
+            (0..MAX_STACK_DEPTH).map(|index| format!("layer{index}")).collect();
+        let norm_names: Vec<String> =
+            (0..MAX_STACK_DEPTH).map(|index| format!("norm{index}")).collect();
         let layers: Vec<_> = (0..MAX_STACK_DEPTH)
             .map(|index| {
                 Self::module(

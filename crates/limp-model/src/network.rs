@@ -40,7 +40,12 @@ pub struct NetworkSpecs {
     pub num_points: usize,
 }
 
-fn chain(inputs: usize, widths: &[usize], batch_norm: bool, activation: Activation) -> (Vec<LayerSpec>, usize) {
+fn chain(
+    inputs: usize,
+    widths: &[usize],
+    batch_norm: bool,
+    activation: Activation,
+) -> (Vec<LayerSpec>, usize) {
     let mut width = inputs;
     let specs = widths
         .iter()
@@ -58,14 +63,15 @@ impl NetworkSpecs {
     pub fn new(config: &ModelConfig) -> Self {
         let encoder = &config.encoder;
         let norm = encoder.batch_norm;
-        let (transform_points, transform_fc, transform_out_inputs) = match &encoder.spatial_transform {
-            Some(transform) => {
-                let (points, width) = chain(3, &transform.point_widths, norm, Activation::Relu);
-                let (fc, width) = chain(width, &transform.fc_widths, norm, Activation::Relu);
-                (points, fc, width)
-            }
-            None => (Vec::new(), Vec::new(), 0),
-        };
+        let (transform_points, transform_fc, transform_out_inputs) =
+            match &encoder.spatial_transform {
+                Some(transform) => {
+                    let (points, width) = chain(3, &transform.point_widths, norm, Activation::Relu);
+                    let (fc, width) = chain(width, &transform.fc_widths, norm, Activation::Relu);
+                    (points, fc, width)
+                }
+                None => (Vec::new(), Vec::new(), 0),
+            };
         let (encoder_points, width) = chain(3, &encoder.point_widths, norm, Activation::Relu);
         let (encoder_fc, head_inputs) = chain(width, &encoder.fc_widths, norm, Activation::Relu);
         let latent = config.latent.total();
@@ -147,7 +153,11 @@ impl<D: ModelDevice> TensorCollection<f32, D> for Encoder<D> {
                 Self::module("points", |s| &s.points, |s| &mut s.points),
                 Self::module("fc", |s| &s.fc, |s| &mut s.fc),
                 Self::module("mean_head", |s| &s.mean_head, |s| &mut s.mean_head),
-                Self::module("log_variance_head", |s| &s.log_variance_head, |s| &mut s.log_variance_head),
+                Self::module(
+                    "log_variance_head",
+                    |s| &s.log_variance_head,
+                    |s| &mut s.log_variance_head,
+                ),
             ),
             |_| (),
         )
@@ -168,7 +178,10 @@ impl<D: ModelDevice> TensorCollection<f32, D> for Decoder<D> {
 
     fn iter_tensors<V: ModuleVisitor<Self, f32, D>>(visitor: &mut V) -> Result<Option<()>, V::Err> {
         visitor.visit_fields(
-            (Self::module("hidden", |s| &s.hidden, |s| &mut s.hidden), Self::module("out", |s| &s.out, |s| &mut s.out)),
+            (
+                Self::module("hidden", |s| &s.hidden, |s| &mut s.hidden),
+                Self::module("out", |s| &s.out, |s| &mut s.out),
+            ),
             |_| (),
         )
     }
@@ -266,13 +279,20 @@ impl<D: ModelDevice> VaeNetwork<D> {
         let features = encoder.points.forward(points, &specs.encoder_points, run);
         let pooled = D::max_pool_points(features, batch, n, run.kernels);
         let hidden = encoder.fc.forward(pooled, &specs.encoder_fc, run);
-        let mean = encoder.mean_head.forward(hidden.retaped::<T>(), Activation::Identity, run.kernels);
-        let log_variance = encoder.log_variance_head.forward(hidden, Activation::Identity, run.kernels);
+        let mean =
+            encoder.mean_head.forward(hidden.retaped::<T>(), Activation::Identity, run.kernels);
+        let log_variance =
+            encoder.log_variance_head.forward(hidden, Activation::Identity, run.kernels);
         (mean, log_variance)
     }
 
     /// Decodes `(M, L)` codes into `(M, 3N)` coordinates (point-major: x, y, z of point 0, ...).
-    pub fn decode<T: Tape<f32, D>>(&mut self, codes: Matrix<D, T>, specs: &NetworkSpecs, run: &RunOptions) -> Matrix<D, T> {
+    pub fn decode<T: Tape<f32, D>>(
+        &mut self,
+        codes: Matrix<D, T>,
+        specs: &NetworkSpecs,
+        run: &RunOptions,
+    ) -> Matrix<D, T> {
         assert_eq!(codes.shape().1, specs.latent, "codes must be (M, L)");
         let decoder = &mut self.decoder;
         let hidden = decoder.hidden.forward(codes, &specs.decoder_hidden, run);

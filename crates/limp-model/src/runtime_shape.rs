@@ -13,11 +13,12 @@
 use std::mem::MaybeUninit;
 use std::ptr::addr_of_mut;
 
-use dfdx::prelude::{Device, Dtype, Shape, Tensor};
 use dfdx::nn::tensor_collection::TensorOptions;
+use dfdx::prelude::{Device, Dtype, Shape, Tensor};
 
 /// Resets a tensor in place; the function type dfdx stores in `TensorOptions`.
-pub(crate) type ResetFn<S, E, D> = fn(&mut Tensor<S, E, D>) -> Result<(), <D as dfdx::tensor::HasErr>::Err>;
+pub(crate) type ResetFn<S, E, D> =
+    fn(&mut Tensor<S, E, D>) -> Result<(), <D as dfdx::tensor::HasErr>::Err>;
 
 /// Builds `TensorOptions` for a tensor of any shape.
 pub(crate) fn tensor_options<S: Shape, E: Dtype, D: Device<E>>(

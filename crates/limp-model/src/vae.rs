@@ -59,19 +59,19 @@ pub struct DfdxVae<D: ModelDevice = Cpu> {
 }
 
 impl DfdxVae<Cpu> {
-    /// A new model on the CPU, with dfdx's allocation cache on (it saves about a third of a
-    /// training step's time at the cost of peak memory).
+    /// A new model on the CPU.
+    ///
+    /// dfdx's allocation cache (`enable_cache`) stays off: the fused kernels hand host-allocated
+    /// buffers to dfdx, and the cache, which has no size limit, keeps every one of them when
+    /// it is dropped (measured with `small`: 0.37 GB peak after 5 steps, 1.1 GB after 20), while
+    /// saving no CPU time here.
     pub fn new(config: ModelConfig, options: TrainingOptions) -> Result<Self, ModelError> {
-        let device = Cpu::default();
-        device.enable_cache();
-        Self::with_device(device, config, options)
+        Self::with_device(Cpu::default(), config, options)
     }
 
     /// Restores a model from a checkpoint on the CPU (its config comes from the file).
     pub fn from_checkpoint(path: &Path) -> Result<Self, CheckpointError> {
-        let device = Cpu::default();
-        device.enable_cache();
-        Self::from_checkpoint_on(device, path)
+        Self::from_checkpoint_on(Cpu::default(), path)
     }
 }
 
@@ -86,7 +86,11 @@ fn check_finite(what: &'static str, values: impl Iterator<Item = f64>) -> Result
 
 impl<D: ModelDevice> DfdxVae<D> {
     /// A new model on `device`.
-    pub fn with_device(device: D, config: ModelConfig, options: TrainingOptions) -> Result<Self, ModelError> {
+    pub fn with_device(
+        device: D,
+        config: ModelConfig,
+        options: TrainingOptions,
+    ) -> Result<Self, ModelError> {
         config.validate()?;
         let specs = NetworkSpecs::new(&config);
         let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
@@ -109,8 +113,10 @@ impl<D: ModelDevice> DfdxVae<D> {
     /// Restores a model from a checkpoint on `device`.
     pub fn from_checkpoint_on(device: D, path: &Path) -> Result<Self, CheckpointError> {
         let config = checkpoint::read_checkpoint_config(path)?;
-        let mut model = Self::with_device(device, config, TrainingOptions::default())
-            .map_err(|error| CheckpointError::Format { path: path.to_path_buf(), reason: error.to_string() })?;
+        let mut model =
+            Self::with_device(device, config, TrainingOptions::default()).map_err(|error| {
+                CheckpointError::Format { path: path.to_path_buf(), reason: error.to_string() }
+            })?;
         model.load_checkpoint_from(path)?;
         Ok(model)
     }
@@ -187,10 +193,16 @@ impl<D: ModelDevice> DfdxVae<D> {
     fn plan_matrices(&self, plan: &LatentPlan, batch: usize) -> Result<[Vec<f32>; 4], ModelError> {
         let rows = plan.decoded.len();
         if rows == 0 {
-            return Err(ModelError::InvalidPlan { entry: 0, reason: "the plan decodes nothing".into() });
+            return Err(ModelError::InvalidPlan {
+                entry: 0,
+                reason: "the plan decodes nothing".into(),
+            });
         }
         if !plan.kl_weight.is_finite() {
-            return Err(ModelError::InvalidPlan { entry: 0, reason: format!("KL weight {}", plan.kl_weight) });
+            return Err(ModelError::InvalidPlan {
+                entry: 0,
+                reason: format!("KL weight {}", plan.kl_weight),
+            });
         }
         if self.mode == Mode::Train && self.config.decoder.batch_norm && rows < 2 {
             return Err(ModelError::BatchTooSmall { batch: rows });
@@ -200,17 +212,23 @@ impl<D: ModelDevice> DfdxVae<D> {
         let mut intrinsic = vec![0.0f32; rows * batch];
         let mut extrinsic = vec![0.0f32; rows * batch];
         for (entry, code) in plan.decoded.iter().enumerate() {
-            for (terms, matrix, block) in
-                [(&code.intrinsic, &mut intrinsic, "intrinsic"), (&code.extrinsic, &mut extrinsic, "extrinsic")]
-            {
+            for (terms, matrix, block) in [
+                (&code.intrinsic, &mut intrinsic, "intrinsic"),
+                (&code.extrinsic, &mut extrinsic, "extrinsic"),
+            ] {
                 if terms.is_empty() {
-                    return Err(ModelError::InvalidPlan { entry, reason: format!("no {block} terms") });
+                    return Err(ModelError::InvalidPlan {
+                        entry,
+                        reason: format!("no {block} terms"),
+                    });
                 }
                 for &(item, weight) in terms {
                     if item >= batch || !weight.is_finite() {
                         return Err(ModelError::InvalidPlan {
                             entry,
-                            reason: format!("{block} term ({item}, {weight}) for a batch of {batch}"),
+                            reason: format!(
+                                "{block} term ({item}, {weight}) for a batch of {batch}"
+                            ),
                         });
                     }
                     matrix[entry * batch + item] += weight;
@@ -234,12 +252,14 @@ impl<D: ModelDevice> DfdxVae<D> {
         }
         // Restore into a copy so that a bad file leaves the model unchanged.
         let mut network = self.network.clone();
-        checkpoint::restore_tensors(&mut network, &contents.tensors)
-            .map_err(|(name, reason)| CheckpointError::Tensor { path: path.to_path_buf(), name, reason })?;
-        let trainable: std::collections::HashMap<String, usize> = checkpoint::collect_tensors(&network)
-            .into_iter()
-            .map(|tensor| (tensor.name, tensor.values.len()))
-            .collect();
+        checkpoint::restore_tensors(&mut network, &contents.tensors).map_err(
+            |(name, reason)| CheckpointError::Tensor { path: path.to_path_buf(), name, reason },
+        )?;
+        let trainable: std::collections::HashMap<String, usize> =
+            checkpoint::collect_tensors(&network)
+                .into_iter()
+                .map(|tensor| (tensor.name, tensor.values.len()))
+                .collect();
         for (name, moments) in &contents.adam.moments {
             if trainable.get(name) != Some(&moments.first.len()) {
                 return Err(CheckpointError::Tensor {
@@ -281,7 +301,12 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
         let input = self.input_tensor(positions);
         let run = self.run_options();
         let (mean, log_variance) = self.network.encode(input, batch, &self.specs, &run);
-        Ok(Encoding { mean: mean.as_vec(), log_variance: log_variance.as_vec(), batch, latent: self.specs.latent })
+        Ok(Encoding {
+            mean: mean.as_vec(),
+            log_variance: log_variance.as_vec(),
+            batch,
+            latent: self.specs.latent,
+        })
     }
 
     fn decode(&mut self, codes: &[f32]) -> Result<Vec<[f32; 3]>, ModelError> {
@@ -312,7 +337,8 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
     ) -> Result<StepReport, ModelError> {
         type Owned<D> = OwnedTape<f32, D>;
         let batch = self.batch_of(positions)?;
-        let [intrinsic, extrinsic, intrinsic_mask, extrinsic_mask] = self.plan_matrices(plan, batch)?;
+        let [intrinsic, extrinsic, intrinsic_mask, extrinsic_mask] =
+            self.plan_matrices(plan, batch)?;
         let (latent, n, rows) = (self.specs.latent, self.config.num_points, plan.decoded.len());
         let run = self.run_options();
 
@@ -325,9 +351,11 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
         // === Sample: z = μ + exp(½ logvar) ε in train mode (ε from the checkpointed RNG), μ in eval.
         let codes = match self.mode {
             Mode::Train => {
-                let noise: Vec<f32> = (0..batch * latent).map(|_| self.rng.sample(StandardNormal)).collect();
+                let noise: Vec<f32> =
+                    (0..batch * latent).map(|_| self.rng.sample(StandardNormal)).collect();
                 let noise = self.device.tensor_from_vec(noise, (batch, latent));
-                mean.retaped::<Owned<D>>() + (log_variance.retaped::<Owned<D>>() * 0.5).exp() * noise
+                mean.retaped::<Owned<D>>()
+                    + (log_variance.retaped::<Owned<D>>() * 0.5).exp() * noise
             }
             Mode::Eval => mean.retaped::<Owned<D>>(),
         };
@@ -339,7 +367,9 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
         let kl_value = f64::from(kl.as_vec()[0]);
 
         // === Form the plan's codes: per block, a linear combination of the sampled codes.
-        let mix = |values: Vec<f32>| self.device.tensor_from_vec(values, (rows, batch)).retaped::<Owned<D>>();
+        let mix = |values: Vec<f32>| {
+            self.device.tensor_from_vec(values, (rows, batch)).retaped::<Owned<D>>()
+        };
         let mask = |values: Vec<f32>| self.device.tensor_from_vec(values, (rows, latent));
         let mixed = mix(intrinsic).matmul(codes.retaped::<Owned<D>>()) * mask(intrinsic_mask)
             + mix(extrinsic).matmul(codes) * mask(extrinsic_mask);
@@ -349,7 +379,8 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
         let external = D::external_loss(
             decoded,
             |flat: &[f64]| -> Result<ExternalValue, ModelError> {
-                let points: Vec<[f64; 3]> = flat.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
+                let points: Vec<[f64; 3]> =
+                    flat.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
                 let shapes = DecodedShapes { positions: &points, num_shapes: rows, num_points: n };
                 let value = loss.evaluate(&shapes).map_err(ModelError::ExternalLoss)?;
                 if value.positions_gradient.len() != points.len() {
@@ -360,14 +391,20 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
                     });
                 }
                 check_finite("external loss value", std::iter::once(value.value))?;
-                check_finite("external loss gradient", value.positions_gradient.iter().flatten().copied())?;
+                check_finite(
+                    "external loss gradient",
+                    value.positions_gradient.iter().flatten().copied(),
+                )?;
                 Ok((value.value, value.positions_gradient.into_iter().flatten().collect()))
             },
             self.bridge,
         );
         let (external, external_value) = external?;
         if !kl_value.is_finite() {
-            return Err(ModelError::Diverged { step: self.step, what: format!("KL term ({kl_value})") });
+            return Err(ModelError::Diverged {
+                step: self.step,
+                what: format!("KL term ({kl_value})"),
+            });
         }
 
         // === Backward and Adam.

@@ -7,21 +7,24 @@ use std::path::PathBuf;
 
 use limp_model::checkpoint::collect_tensors;
 use limp_model::{
-    BoxError, CheckpointError, DecodedCode, DecodedShapes, DfdxVae, ExternalLossValue, LatentPlan, Mode, ShapeCodec,
-    TrainingOptions,
+    BoxError, CheckpointError, DecodedCode, DecodedShapes, DfdxVae, ExternalLossValue, LatentPlan,
+    Mode, ShapeCodec, TrainingOptions,
 };
 
 const POINTS: usize = 16;
 const BATCH: usize = 4;
 
 fn scratch_dir(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("checkpoint-{name}-{}", std::process::id()));
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("checkpoint-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
 
 /// Squared distance of every decoded shape to shape 0 of the batch (a deterministic toy loss).
-fn toy_loss(target: Vec<[f32; 3]>) -> impl FnMut(&DecodedShapes<'_>) -> Result<ExternalLossValue, BoxError> {
+fn toy_loss(
+    target: Vec<[f32; 3]>,
+) -> impl FnMut(&DecodedShapes<'_>) -> Result<ExternalLossValue, BoxError> {
     move |shapes: &DecodedShapes<'_>| {
         let mut value = 0.0;
         let mut gradient = Vec::with_capacity(shapes.positions.len());
@@ -52,7 +55,10 @@ fn plan() -> LatentPlan {
 }
 
 fn new_model() -> DfdxVae {
-    let options = TrainingOptions { seed: 42, adam: limp_model::AdamConfig { learning_rate: 1e-3, ..Default::default() } };
+    let options = TrainingOptions {
+        seed: 42,
+        adam: limp_model::AdamConfig { learning_rate: 1e-3, ..Default::default() },
+    };
     DfdxVae::new(common::tiny_config(POINTS, true, true), options).unwrap()
 }
 
@@ -86,7 +92,8 @@ fn save_then_load_gives_identical_outputs() {
     other.load_checkpoint(&path).unwrap();
     assert_eq!(other.decode(&encoding.mean).unwrap(), decoded);
     // No temporary file is left next to the checkpoint.
-    let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|entry| entry.unwrap().file_name()).collect();
+    let names: Vec<_> =
+        std::fs::read_dir(&dir).unwrap().map(|entry| entry.unwrap().file_name()).collect();
     assert_eq!(names, vec![std::ffi::OsString::from("model.safetensors")]);
 }
 
@@ -109,7 +116,11 @@ fn resume_reproduces_an_uninterrupted_run_bit_for_bit() {
     assert_eq!(a.len(), b.len());
     for (x, y) in a.iter().zip(&b) {
         assert_eq!(x.name, y.name);
-        assert!(x.values.iter().zip(&y.values).all(|(p, q)| p.to_bits() == q.to_bits()), "{} differs", x.name);
+        assert!(
+            x.values.iter().zip(&y.values).all(|(p, q)| p.to_bits() == q.to_bits()),
+            "{} differs",
+            x.name
+        );
     }
     assert_eq!(uninterrupted.adam(), resumed.adam());
     // And the runs really trained (the check is not vacuous).
@@ -136,7 +147,9 @@ fn mismatched_config_is_a_clear_error_and_changes_nothing() {
     assert!(error.to_string().contains("model.safetensors"), "{error}");
     assert_eq!(collect_tensors(other.network()), before);
     // Different N is a mismatch too.
-    let mut other_points = DfdxVae::new(common::tiny_config(POINTS + 1, true, true), TrainingOptions::default()).unwrap();
+    let mut other_points =
+        DfdxVae::new(common::tiny_config(POINTS + 1, true, true), TrainingOptions::default())
+            .unwrap();
     let error = other_points.load_checkpoint(&path).unwrap_err();
     assert!(error.to_string().contains("num_points"), "{error}");
 }

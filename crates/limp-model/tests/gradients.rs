@@ -30,7 +30,8 @@ struct Setup {
 
 fn setup(kernels: Kernels, mode: Mode) -> Setup {
     let config = common::tiny_config(POINTS, true, true);
-    let mut model = DfdxVae::new(config, TrainingOptions { seed: 7, ..Default::default() }).unwrap();
+    let mut model =
+        DfdxVae::new(config, TrainingOptions { seed: 7, ..Default::default() }).unwrap();
     model.set_kernels(kernels);
     let points = common::random_points(11, BATCH * POINTS);
     // Move the batch-norm running statistics away from (0, 1) before any eval-mode check.
@@ -82,12 +83,18 @@ fn forward<T: Tape<f32, Cpu>>(
         / (BATCH * latent) as f64;
     let decoded = setup.model.network_mut().decode(codes, &specs, &run);
     let weights = setup.weights.clone();
-    let external_host: f64 = decoded.as_vec().iter().zip(&weights).map(|(&x, w)| f64::from(x) * w).sum();
+    let external_host: f64 =
+        decoded.as_vec().iter().zip(&weights).map(|(&x, w)| f64::from(x) * w).sum();
     let external = match path {
         LossPath::Bridge(method) => {
             let (tensor, value) = <Cpu as ModelDevice>::external_loss(
                 decoded,
-                |x: &[f64]| Ok::<_, Infallible>((x.iter().zip(&weights).map(|(x, w)| x * w).sum(), weights.clone())),
+                |x: &[f64]| {
+                    Ok::<_, Infallible>((
+                        x.iter().zip(&weights).map(|(x, w)| x * w).sum(),
+                        weights.clone(),
+                    ))
+                },
                 method,
             )
             .unwrap();
@@ -104,14 +111,19 @@ fn forward<T: Tape<f32, Cpu>>(
 }
 
 fn host_loss(setup: &mut Setup) -> f64 {
-    let input = setup.model.device().tensor_from_vec(setup.points.iter().flatten().copied().collect(), (BATCH * POINTS, 3));
+    let input = setup
+        .model
+        .device()
+        .tensor_from_vec(setup.points.iter().flatten().copied().collect(), (BATCH * POINTS, 3));
     forward(setup, input, LossPath::Bridge(BridgeMethod::CustomOp)).1
 }
 
 /// (tensor name, gradient) for every trainable tensor, then `input` for the points.
 fn analytic_gradients(setup: &mut Setup, path: LossPath) -> Vec<(String, Vec<f32>)> {
-    let input: Matrix<Cpu> =
-        setup.model.device().tensor_from_vec(setup.points.iter().flatten().copied().collect(), (BATCH * POINTS, 3));
+    let input: Matrix<Cpu> = setup
+        .model
+        .device()
+        .tensor_from_vec(setup.points.iter().flatten().copied().collect(), (BATCH * POINTS, 3));
     // A leaky gradient set keeps the input's gradient after backward.
     let (loss, _) = forward(setup, input.clone().traced(Gradients::leaky()), path);
     let gradients = loss.backward();
@@ -124,7 +136,13 @@ fn analytic_gradients(setup: &mut Setup, path: LossPath) -> Vec<(String, Vec<f32
 }
 
 /// Central differences along two seeded unit directions per tensor (f64 loss on the host).
-fn check_against_finite_differences(kernels: Kernels, mode: Mode, step: f64, relative: f64, absolute: f64) {
+fn check_against_finite_differences(
+    kernels: Kernels,
+    mode: Mode,
+    step: f64,
+    relative: f64,
+    absolute: f64,
+) {
     let mut setup = setup(kernels, mode);
     let analytic = analytic_gradients(&mut setup, LossPath::Bridge(BridgeMethod::CustomOp));
     let original = collect_tensors(setup.model.network());
@@ -133,19 +151,27 @@ fn check_against_finite_differences(kernels: Kernels, mode: Mode, step: f64, rel
     let mut failures = Vec::new();
     for (index, (name, gradient)) in analytic.iter().enumerate() {
         for direction_seed in 0..2u64 {
-            let mut direction = common::random_values(1000 + 10 * index as u64 + direction_seed, gradient.len());
+            let mut direction =
+                common::random_values(1000 + 10 * index as u64 + direction_seed, gradient.len());
             let norm = direction.iter().map(|d| d * d).sum::<f64>().sqrt();
             direction.iter_mut().for_each(|d| *d /= norm);
-            let predicted: f64 = gradient.iter().zip(&direction).map(|(&g, d)| f64::from(g) * d).sum();
+            let predicted: f64 =
+                gradient.iter().zip(&direction).map(|(&g, d)| f64::from(g) * d).sum();
             let evaluate = |sign: f64, setup: &mut Setup| {
                 if name == "input" {
                     let mut flat: Vec<f32> = original_points.iter().flatten().copied().collect();
-                    flat.iter_mut().zip(&direction).for_each(|(x, d)| *x += (sign * step * d) as f32);
+                    flat.iter_mut()
+                        .zip(&direction)
+                        .for_each(|(x, d)| *x += (sign * step * d) as f32);
                     setup.points = flat.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
                 } else {
                     let mut tensors = original.clone();
                     let tensor = tensors.iter_mut().find(|tensor| &tensor.name == name).unwrap();
-                    tensor.values.iter_mut().zip(&direction).for_each(|(x, d)| *x += (sign * step * d) as f32);
+                    tensor
+                        .values
+                        .iter_mut()
+                        .zip(&direction)
+                        .for_each(|(x, d)| *x += (sign * step * d) as f32);
                     restore_tensors(setup.model.network_mut(), &tensors).unwrap();
                 }
                 let loss = host_loss(setup);
@@ -153,7 +179,8 @@ fn check_against_finite_differences(kernels: Kernels, mode: Mode, step: f64, rel
                 restore_tensors(setup.model.network_mut(), &original).unwrap();
                 loss
             };
-            let finite_difference = (evaluate(1.0, &mut setup) - evaluate(-1.0, &mut setup)) / (2.0 * step);
+            let finite_difference =
+                (evaluate(1.0, &mut setup) - evaluate(-1.0, &mut setup)) / (2.0 * step);
             let tolerance = relative * predicted.abs() + absolute;
             if (finite_difference - predicted).abs() > tolerance {
                 failures.push(format!("{kernels:?} {mode:?} {name}: finite difference {finite_difference} vs analytic {predicted}"));
@@ -198,7 +225,10 @@ fn fused_and_reference_kernels_agree() {
     let mut fused = setup(Kernels::Fused, Mode::Train);
     let mut reference = setup(Kernels::Reference, Mode::Train);
     let (loss_fused, loss_reference) = (host_loss(&mut fused), host_loss(&mut reference));
-    assert!((loss_fused - loss_reference).abs() < 1e-5 * (1.0 + loss_fused.abs()), "{loss_fused} vs {loss_reference}");
+    assert!(
+        (loss_fused - loss_reference).abs() < 1e-5 * (1.0 + loss_fused.abs()),
+        "{loss_fused} vs {loss_reference}"
+    );
     let a = analytic_gradients(&mut fused, LossPath::Bridge(BridgeMethod::CustomOp));
     let b = analytic_gradients(&mut reference, LossPath::Bridge(BridgeMethod::CustomOp));
     for ((name, x), (_, y)) in a.iter().zip(&b) {
@@ -216,7 +246,10 @@ fn bridge_methods_give_the_in_graph_gradients() {
         assert_eq!(bridged.len(), in_graph.len());
         for ((name, x), (_, y)) in bridged.iter().zip(&in_graph) {
             let difference = common::max_relative_difference(x, y, 1e-4);
-            assert!(difference < 1e-5, "{method:?} {name}: differs from the in-graph gradient by {difference}");
+            assert!(
+                difference < 1e-5,
+                "{method:?} {name}: differs from the in-graph gradient by {difference}"
+            );
         }
     }
 }

@@ -5,13 +5,16 @@ mod common;
 
 use limp_model::config::{DecoderConfig, EncoderConfig, SpatialTransformConfig};
 use limp_model::{
-    BoxError, DecodedShapes, DfdxVae, ExternalLossValue, LatentPlan, LatentSplit, Mode, ModelConfig, Preset,
-    ShapeCodec, TrainingOptions,
+    BoxError, DecodedShapes, DfdxVae, ExternalLossValue, LatentPlan, LatentSplit, Mode,
+    ModelConfig, Preset, ShapeCodec, TrainingOptions,
 };
 use proptest::prelude::*;
 
 fn zero_loss(decoded: &DecodedShapes<'_>) -> Result<ExternalLossValue, BoxError> {
-    Ok(ExternalLossValue { value: 0.0, positions_gradient: vec![[0.0; 3]; decoded.positions.len()] })
+    Ok(ExternalLossValue {
+        value: 0.0,
+        positions_gradient: vec![[0.0; 3]; decoded.positions.len()],
+    })
 }
 
 /// Trainable scalars of a config, counted from its definition: per-point and FC layers with
@@ -43,7 +46,8 @@ fn expected_parameters(config: &ModelConfig) -> usize {
 
 fn small_widths(num_points: usize) -> ModelConfig {
     let mut config = ModelConfig::preset(Preset::Small, num_points);
-    config.encoder.spatial_transform = Some(SpatialTransformConfig { point_widths: vec![8, 16], fc_widths: vec![8] });
+    config.encoder.spatial_transform =
+        Some(SpatialTransformConfig { point_widths: vec![8, 16], fc_widths: vec![8] });
     config
 }
 
@@ -59,7 +63,9 @@ fn one_binary_runs_n_1000_and_n_2500() {
         assert_eq!((encoding.batch, encoding.latent), (batch, 32));
         assert_eq!(encoding.mean.len(), batch * 32);
         assert_eq!(model.decode(&encoding.mean).unwrap().len(), batch * num_points);
-        let report = model.train_step(&points, &LatentPlan::reconstructions(batch, 1.0), &mut zero_loss).unwrap();
+        let report = model
+            .train_step(&points, &LatentPlan::reconstructions(batch, 1.0), &mut zero_loss)
+            .unwrap();
         assert!(report.kl.is_finite() && report.kl > 0.0);
     }
 }

@@ -4,8 +4,8 @@
 mod common;
 
 use limp_model::{
-    BoxError, DecodedCode, DecodedShapes, DfdxVae, ExternalLossValue, LatentPlan, Mode, ModelError, ShapeCodec,
-    TrainingOptions,
+    BoxError, DecodedCode, DecodedShapes, DfdxVae, ExternalLossValue, LatentPlan, Mode, ModelError,
+    ShapeCodec, TrainingOptions,
 };
 
 const POINTS: usize = 32;
@@ -47,14 +47,21 @@ fn toy_set() -> Vec<[f32; 3]> {
             let z = 1.0 - 2.0 * (point as f32 + 0.5) / POINTS as f32;
             let ring = (1.0 - z * z).sqrt();
             let n = noise[index];
-            [radius * ring * theta.cos() + 0.02 * n[0], radius * ring * theta.sin() + 0.02 * n[1], radius * z + 0.02 * n[2]]
+            [
+                radius * ring * theta.cos() + 0.02 * n[0],
+                radius * ring * theta.sin() + 0.02 * n[1],
+                radius * z + 0.02 * n[2],
+            ]
         })
         .collect()
 }
 
 #[test]
 fn adam_steps_reduce_the_reconstruction_loss() {
-    let options = TrainingOptions { seed: 5, adam: limp_model::AdamConfig { learning_rate: 3e-3, ..Default::default() } };
+    let options = TrainingOptions {
+        seed: 5,
+        adam: limp_model::AdamConfig { learning_rate: 3e-3, ..Default::default() },
+    };
     let mut model = DfdxVae::new(common::tiny_config(POINTS, false, false), options).unwrap();
     let shapes = toy_set();
     let mut loss = reconstruction_loss(shapes.clone());
@@ -71,7 +78,8 @@ fn adam_steps_reduce_the_reconstruction_loss() {
 
 #[test]
 fn the_plan_decodes_the_combinations_it_describes() {
-    let mut model = DfdxVae::new(common::tiny_config(POINTS, true, false), TrainingOptions::default()).unwrap();
+    let mut model =
+        DfdxVae::new(common::tiny_config(POINTS, true, false), TrainingOptions::default()).unwrap();
     let shapes = toy_set();
     model.encode(&shapes).unwrap();
     // Eval mode: z = μ and running statistics, so the step's decodings are reproducible outside it.
@@ -92,8 +100,13 @@ fn the_plan_decodes_the_combinations_it_describes() {
     let mut expected_codes = Vec::new();
     for decoded in &plan.decoded {
         for column in 0..latent {
-            let terms = if split.intrinsic_range().contains(&column) { &decoded.intrinsic } else { &decoded.extrinsic };
-            expected_codes.push(terms.iter().map(|&(item, weight)| weight * code(item)[column]).sum::<f32>());
+            let terms = if split.intrinsic_range().contains(&column) {
+                &decoded.intrinsic
+            } else {
+                &decoded.extrinsic
+            };
+            expected_codes
+                .push(terms.iter().map(|&(item, weight)| weight * code(item)[column]).sum::<f32>());
         }
     }
     let expected = model.decode(&expected_codes).unwrap();
@@ -101,7 +114,10 @@ fn the_plan_decodes_the_combinations_it_describes() {
     let mut capture = |decoded: &DecodedShapes<'_>| -> Result<ExternalLossValue, BoxError> {
         assert_eq!((decoded.num_shapes, decoded.num_points), (4, POINTS));
         seen = decoded.positions.to_vec();
-        Ok(ExternalLossValue { value: 0.0, positions_gradient: vec![[0.0; 3]; decoded.positions.len()] })
+        Ok(ExternalLossValue {
+            value: 0.0,
+            positions_gradient: vec![[0.0; 3]; decoded.positions.len()],
+        })
     };
     model.train_step(&shapes, &plan, &mut capture).unwrap();
     assert_eq!(seen.len(), expected.len());
@@ -114,33 +130,61 @@ fn the_plan_decodes_the_combinations_it_describes() {
 
 #[test]
 fn bad_inputs_are_errors() {
-    let mut model = DfdxVae::new(common::tiny_config(POINTS, false, false), TrainingOptions::default()).unwrap();
+    let mut model =
+        DfdxVae::new(common::tiny_config(POINTS, false, false), TrainingOptions::default())
+            .unwrap();
     let shapes = toy_set();
     let mut zero = |decoded: &DecodedShapes<'_>| -> Result<ExternalLossValue, BoxError> {
-        Ok(ExternalLossValue { value: 0.0, positions_gradient: vec![[0.0; 3]; decoded.positions.len()] })
+        Ok(ExternalLossValue {
+            value: 0.0,
+            positions_gradient: vec![[0.0; 3]; decoded.positions.len()],
+        })
     };
     let plan = LatentPlan::reconstructions(BATCH, 1.0);
-    assert!(matches!(model.encode(&shapes[..POINTS + 1]), Err(ModelError::WrongLength { found: 33, .. })));
+    assert!(matches!(
+        model.encode(&shapes[..POINTS + 1]),
+        Err(ModelError::WrongLength { found: 33, .. })
+    ));
     assert!(matches!(model.encode(&shapes[..POINTS]), Err(ModelError::BatchTooSmall { batch: 1 })));
     let mut with_nan = shapes.clone();
     with_nan[40][1] = f32::NAN;
     assert!(matches!(model.encode(&with_nan), Err(ModelError::NonFinite { index: 121, .. })));
     assert!(matches!(model.decode(&[0.0; 7]), Err(ModelError::WrongLength { .. })));
     let bad_plan = LatentPlan { decoded: vec![DecodedCode::reconstruction(BATCH)], kl_weight: 1.0 };
-    assert!(matches!(model.train_step(&shapes, &bad_plan, &mut zero), Err(ModelError::InvalidPlan { entry: 0, .. })));
-    let empty_block = LatentPlan { decoded: vec![DecodedCode { intrinsic: vec![(0, 1.0)], extrinsic: vec![] }], kl_weight: 1.0 };
-    assert!(matches!(model.train_step(&shapes, &empty_block, &mut zero), Err(ModelError::InvalidPlan { .. })));
-    let mut failing = |_: &DecodedShapes<'_>| -> Result<ExternalLossValue, BoxError> { Err("geodesics failed".into()) };
+    assert!(matches!(
+        model.train_step(&shapes, &bad_plan, &mut zero),
+        Err(ModelError::InvalidPlan { entry: 0, .. })
+    ));
+    let empty_block = LatentPlan {
+        decoded: vec![DecodedCode { intrinsic: vec![(0, 1.0)], extrinsic: vec![] }],
+        kl_weight: 1.0,
+    };
+    assert!(matches!(
+        model.train_step(&shapes, &empty_block, &mut zero),
+        Err(ModelError::InvalidPlan { .. })
+    ));
+    let mut failing = |_: &DecodedShapes<'_>| -> Result<ExternalLossValue, BoxError> {
+        Err("geodesics failed".into())
+    };
     let error = model.train_step(&shapes, &plan, &mut failing).unwrap_err();
     assert!(error.to_string().contains("geodesics failed"), "{error}");
     let mut short = |_: &DecodedShapes<'_>| -> Result<ExternalLossValue, BoxError> {
         Ok(ExternalLossValue { value: 1.0, positions_gradient: vec![[0.0; 3]; 3] })
     };
-    assert!(matches!(model.train_step(&shapes, &plan, &mut short), Err(ModelError::WrongLength { found: 3, .. })));
+    assert!(matches!(
+        model.train_step(&shapes, &plan, &mut short),
+        Err(ModelError::WrongLength { found: 3, .. })
+    ));
     let mut infinite = |decoded: &DecodedShapes<'_>| -> Result<ExternalLossValue, BoxError> {
-        Ok(ExternalLossValue { value: f64::INFINITY, positions_gradient: vec![[0.0; 3]; decoded.positions.len()] })
+        Ok(ExternalLossValue {
+            value: f64::INFINITY,
+            positions_gradient: vec![[0.0; 3]; decoded.positions.len()],
+        })
     };
-    assert!(matches!(model.train_step(&shapes, &plan, &mut infinite), Err(ModelError::NonFinite { .. })));
+    assert!(matches!(
+        model.train_step(&shapes, &plan, &mut infinite),
+        Err(ModelError::NonFinite { .. })
+    ));
     // After all those failures a good step still works.
     assert_eq!(model.train_step(&shapes, &plan, &mut zero).unwrap().step, 1);
     // A trait object drives the same model.

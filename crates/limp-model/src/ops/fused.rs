@@ -73,7 +73,8 @@ pub fn bias_activation<T: Tape<f32, Cpu>>(
             for (output_row, input_row) in
                 output_chunk.chunks_exact_mut(columns).zip(input_chunk.chunks_exact(columns))
             {
-                for ((out, &value), &offset) in output_row.iter_mut().zip(input_row).zip(&bias_values)
+                for ((out, &value), &offset) in
+                    output_row.iter_mut().zip(input_row).zip(&bias_values)
                 {
                     *out = activation.value(value + offset);
                 }
@@ -95,7 +96,9 @@ pub fn bias_activation<T: Tape<f32, Cpu>>(
             let input_gradient: &mut [f32] = grads.get_or_alloc_mut(&x_ghost)?;
             input_gradient.par_chunks_mut(ROW_CHUNK * columns).enumerate().for_each(
                 |(chunk, gradient_chunk)| {
-                    for (local, gradient_row) in gradient_chunk.chunks_exact_mut(columns).enumerate() {
+                    for (local, gradient_row) in
+                        gradient_chunk.chunks_exact_mut(columns).enumerate()
+                    {
                         let row = chunk * ROW_CHUNK + local;
                         for (column, gradient) in gradient_row.iter_mut().enumerate() {
                             *gradient += pre_gradient(row, column);
@@ -139,7 +142,8 @@ pub fn batch_norm_train<T: Tape<f32, Cpu>>(
 
     // === Batch statistics: mean, then the variance around it (two passes for accuracy).
     let sums = chunked_column_sums(rows, columns, columns, |row, accumulator| {
-        for (sum, &value) in accumulator.iter_mut().zip(&input[row * columns..(row + 1) * columns]) {
+        for (sum, &value) in accumulator.iter_mut().zip(&input[row * columns..(row + 1) * columns])
+        {
             *sum += f64::from(value);
         }
     });
@@ -164,8 +168,8 @@ pub fn batch_norm_train<T: Tape<f32, Cpu>>(
             {
                 for column in 0..columns {
                     let normalized = (input_row[column] - mean[column]) * inverse_deviation[column];
-                    output_row[column] = activation
-                        .value(scale_values[column] * normalized + shift_values[column]);
+                    output_row[column] =
+                        activation.value(scale_values[column] * normalized + shift_values[column]);
                 }
             }
         },
@@ -200,7 +204,9 @@ pub fn batch_norm_train<T: Tape<f32, Cpu>>(
             let input_gradient: &mut [f32] = grads.get_or_alloc_mut(&x_ghost)?;
             input_gradient.par_chunks_mut(ROW_CHUNK * columns).enumerate().for_each(
                 |(chunk, gradient_chunk)| {
-                    for (local, gradient_row) in gradient_chunk.chunks_exact_mut(columns).enumerate() {
+                    for (local, gradient_row) in
+                        gradient_chunk.chunks_exact_mut(columns).enumerate()
+                    {
                         let row = chunk * ROW_CHUNK + local;
                         for (column, out) in gradient_row.iter_mut().enumerate() {
                             let (normalized, gradient) = normalized_and_gradient(row, column);

@@ -5,7 +5,10 @@ use dfdx::prelude::*;
 use super::{Activation, BatchStatistics, Matrix, Vector};
 
 /// Applies an activation with dfdx ops.
-pub fn activate<D: Device<f32>, T: Tape<f32, D>>(x: Matrix<D, T>, activation: Activation) -> Matrix<D, T> {
+pub fn activate<D: Device<f32>, T: Tape<f32, D>>(
+    x: Matrix<D, T>,
+    activation: Activation,
+) -> Matrix<D, T> {
     match activation {
         Activation::Identity => x,
         Activation::Relu => x.relu(),
@@ -63,8 +66,11 @@ pub fn batch_norm_eval<D: Device<f32>, T: Tape<f32, D>>(
     activation: Activation,
 ) -> Matrix<D, T> {
     let shape = *x.shape();
-    let inverse: Vec<f32> =
-        running_variance.as_vec().iter().map(|variance| 1.0 / (variance + epsilon).sqrt()).collect();
+    let inverse: Vec<f32> = running_variance
+        .as_vec()
+        .iter()
+        .map(|variance| 1.0 / (variance + epsilon).sqrt())
+        .collect();
     let inverse = x.device().tensor_from_vec(inverse, (shape.1,));
     let gain = scale.retaped::<T>() * inverse;
     let centered = x - running_mean.clone().broadcast_like::<_, Axis<0>>(&shape);

@@ -18,7 +18,11 @@ pub fn tiny_config(num_points: usize, transform: bool, decoder_batch_norm: bool)
             fc_widths: vec![6],
             batch_norm: true,
         },
-        decoder: DecoderConfig { hidden_widths: vec![8, 9], leaky_relu_slope: 0.1, batch_norm: decoder_batch_norm },
+        decoder: DecoderConfig {
+            hidden_widths: vec![8, 9],
+            leaky_relu_slope: 0.1,
+            batch_norm: decoder_batch_norm,
+        },
         batch_norm: Default::default(),
     }
 }
@@ -26,7 +30,9 @@ pub fn tiny_config(num_points: usize, transform: bool, decoder_batch_norm: bool)
 /// Seeded points uniform in the unit cube, centred.
 pub fn random_points(seed: u64, count: usize) -> Vec<[f32; 3]> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    (0..count).map(|_| [rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)]).collect()
+    (0..count)
+        .map(|_| [rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)])
+        .collect()
 }
 
 /// Seeded values uniform in `[-1, 1)`.
@@ -38,5 +44,8 @@ pub fn random_values(seed: u64, count: usize) -> Vec<f64> {
 /// Largest relative difference `|a − b| / max(|a|, |b|, floor)`.
 pub fn max_relative_difference(a: &[f32], b: &[f32], floor: f32) -> f32 {
     assert_eq!(a.len(), b.len());
-    a.iter().zip(b).map(|(x, y)| (x - y).abs() / x.abs().max(y.abs()).max(floor)).fold(0.0, f32::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() / x.abs().max(y.abs()).max(floor))
+        .fold(0.0, f32::max)
 }
