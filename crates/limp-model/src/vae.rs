@@ -27,19 +27,13 @@ use crate::network::{NetworkSpecs, VaeNetwork};
 use crate::ops::{BridgeMethod, ExternalValue, Kernels, Matrix, ModelDevice};
 
 /// How a [`DfdxVae`] is built and trained (none of this changes the network's shapes).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainingOptions {
     /// Adam hyperparameters.
     pub adam: AdamConfig,
-    /// Seed of the ChaCha8 RNG behind the initial weights and the sampling noise.
+    /// Seed of the ChaCha8 RNG behind the initial weights and the sampling noise (default 0).
     pub seed: u64,
-}
-
-impl Default for TrainingOptions {
-    fn default() -> Self {
-        Self { adam: AdamConfig::default(), seed: 0 }
-    }
 }
 
 /// The LIMP VAE on a dfdx device (the CPU by default).
@@ -169,7 +163,7 @@ impl<D: ModelDevice> DfdxVae<D> {
 
     fn batch_of(&self, positions: &[[f32; 3]]) -> Result<usize, ModelError> {
         let n = self.config.num_points;
-        if positions.is_empty() || positions.len() % n != 0 {
+        if positions.is_empty() || !positions.len().is_multiple_of(n) {
             return Err(ModelError::WrongLength {
                 what: "positions (a whole number of shapes)",
                 expected: n * (positions.len() / n).max(1),
@@ -311,7 +305,7 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
 
     fn decode(&mut self, codes: &[f32]) -> Result<Vec<[f32; 3]>, ModelError> {
         let latent = self.specs.latent;
-        if codes.is_empty() || codes.len() % latent != 0 {
+        if codes.is_empty() || !codes.len().is_multiple_of(latent) {
             return Err(ModelError::WrongLength {
                 what: "codes (a whole number of latent vectors)",
                 expected: latent * (codes.len() / latent).max(1),

@@ -229,9 +229,9 @@ fn fused_kernels_match_reference_kernels() {
         common::random_values(11, COLUMNS).iter().map(|&v| 1.0 + 0.5 * v as f32).collect();
     for activation in [Activation::Identity, Activation::Relu, Activation::LeakyRelu(0.01)] {
         let (fused_y, fused_g) =
-            analytic(&BiasActivation(activation, true), &x, &[bias.clone()], &weights);
+            analytic(&BiasActivation(activation, true), &x, std::slice::from_ref(&bias), &weights);
         let (reference_y, reference_g) =
-            analytic(&BiasActivation(activation, false), &x, &[bias.clone()], &weights);
+            analytic(&BiasActivation(activation, false), &x, std::slice::from_ref(&bias), &weights);
         assert!(common::max_relative_difference(&fused_y, &reference_y, 1e-6) < 1e-6);
         for (a, b) in fused_g.iter().zip(&reference_g) {
             assert!(common::max_relative_difference(a, b, 1e-5) < 1e-5, "{activation:?}");
