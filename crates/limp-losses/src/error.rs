@@ -70,6 +70,10 @@ pub enum LossError {
         /// The value that was computed (possibly NaN).
         value: f64,
     },
+    /// The heat method refused the connectivity, the options or the decoded geometry (a
+    /// degenerate face, a failed factorization, a non-finite result, …).
+    #[error("heat geodesics failed: {0}")]
+    Geodesic(#[from] heat_geodesics::HeatError),
     /// A metric implemented outside this crate failed.
     #[error("metric `{metric}` failed: {message}")]
     Metric {

@@ -5,9 +5,9 @@
 //! as used by LIMP (supplementary §"Geodesic distance calculation"), through
 //! [`heat_geodesics::HeatGeodesicSolver`].
 
+use crate::LossError;
 use crate::metric::{Metric, MetricForward, MetricTape, SourceRows, check_positions};
 use crate::sampling::sample_source_rows;
-use crate::LossError;
 use heat_geodesics::{HeatGeodesicSolver, HeatOptions, HeatState, Sources};
 use std::sync::Mutex;
 
@@ -66,9 +66,16 @@ impl HeatGeodesicMetric {
     /// # Errors
     /// [`LossError::Geodesic`] when the connectivity or the heat options are refused by
     /// [`HeatGeodesicSolver::new`]; [`LossError::InvalidOption`] for zero sampled rows.
-    pub fn new(num_vertices: usize, faces: &[[u32; 3]], options: HeatGeodesicOptions) -> Result<Self, LossError> {
+    pub fn new(
+        num_vertices: usize,
+        faces: &[[u32; 3]],
+        options: HeatGeodesicOptions,
+    ) -> Result<Self, LossError> {
         if options.sources == (SourceSampling::Random { count: 0 }) {
-            return Err(LossError::InvalidOption { name: "sources", reason: "zero sampled rows".into() });
+            return Err(LossError::InvalidOption {
+                name: "sources",
+                reason: "zero sampled rows".into(),
+            });
         }
         let mut heat = options.heat;
         heat.symmetrize = false;
@@ -120,7 +127,11 @@ impl Metric for HeatGeodesicMetric {
         }
     }
 
-    fn forward<'a>(&'a self, positions: &'a [[f64; 3]], rows: &SourceRows) -> Result<MetricForward<'a>, LossError> {
+    fn forward<'a>(
+        &'a self,
+        positions: &'a [[f64; 3]],
+        rows: &SourceRows,
+    ) -> Result<MetricForward<'a>, LossError> {
         let n = self.num_vertices;
         if positions.len() != n {
             return Err(LossError::VertexCount { target: n, decoded: positions.len() });

@@ -64,6 +64,7 @@
 mod batch;
 mod error;
 mod error_form;
+mod geodesic;
 mod metric;
 pub mod sampling;
 mod target;
@@ -75,6 +76,8 @@ pub use batch::{
 };
 pub use error::LossError;
 pub use error_form::{ErrorForm, Reduction};
+pub use geodesic::{HeatGeodesicMetric, HeatGeodesicOptions, SourceSampling};
+pub use heat_geodesics;
 pub use metric::{
     EuclideanMetric, LocalEuclideanMetric, Metric, MetricForward, MetricTape, PairObjective,
     PairSum, RowObjective, SourceRows,

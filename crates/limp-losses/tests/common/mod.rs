@@ -278,3 +278,32 @@ impl<M: Metric> Metric for FixedRows<M> {
         self.inner.forward(positions, rows)
     }
 }
+
+/// The central-difference gradient of `value` at `positions`.
+pub fn numeric_gradient(
+    positions: &[[f64; 3]],
+    value: impl Fn(&[[f64; 3]]) -> f64,
+    step: f64,
+) -> Vec<[f64; 3]> {
+    let mut moved = positions.to_vec();
+    let mut gradient = vec![[0.0; 3]; positions.len()];
+    for v in 0..positions.len() {
+        for c in 0..3 {
+            moved[v][c] = positions[v][c] + step;
+            let plus = value(&moved);
+            moved[v][c] = positions[v][c] - step;
+            let minus = value(&moved);
+            moved[v][c] = positions[v][c];
+            gradient[v][c] = (plus - minus) / (2.0 * step);
+        }
+    }
+    gradient
+}
+
+/// `‖a − b‖ / ‖b‖` over all coordinates.
+pub fn relative_difference(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    let difference: f64 =
+        a.iter().flatten().zip(b.iter().flatten()).map(|(x, y)| (x - y) * (x - y)).sum();
+    let norm: f64 = b.iter().flatten().map(|y| y * y).sum();
+    (difference / norm).sqrt()
+}
