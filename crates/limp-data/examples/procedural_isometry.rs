@@ -3,13 +3,27 @@
 //!
 //! `cargo run --release -p limp-data --example procedural_isometry -- [target_vertices] [styles] [poses] [style_low] [style_high]`
 //!
-//! Geodesic distances here are shortest paths along mesh edges (Dijkstra), a proxy for surface
-//! geodesics; the change is `Σ|a − b| / Σ a` over all (source, vertex) pairs from 128 sources.
+//! Geodesic distances from 128 spread sources, two ways: the heat method (`heat-geodesics`,
+//! robust, t = h²) and shortest paths along mesh edges (Dijkstra, a proxy). The change between
+//! two shapes is `Σ|a − b| / Σ a` over all (source, vertex) pairs.
 
+use heat_geodesics::{HeatOptions, Sources, geodesic_distances};
 use limp_data::{
-    ProceduralFamily, ProceduralOptions, TemplateOptions, edge_graph_distances,
-    mean_relative_change,
+    ProceduralFamily, ProceduralOptions, TemplateOptions, edge_graph_distances, mean_relative_change,
 };
+
+fn summary(values: &[f64]) -> String {
+    let mean = values.iter().sum::<f64>() / values.len() as f64;
+    let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = values.iter().copied().fold(0.0, f64::max);
+    format!(
+        "mean {:.2} %, min {:.2} %, max {:.2} % over {} pairs",
+        100.0 * mean,
+        100.0 * min,
+        100.0 * max,
+        values.len()
+    )
+}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let arguments: Vec<f64> =
@@ -30,40 +44,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let n = family.template().num_vertices();
     let sources: Vec<u32> = (0..128).map(|i| (i * n / 128) as u32).collect();
-    let distances = |s: usize, p: usize| -> Result<Vec<f64>, Box<dyn std::error::Error>> {
-        let mesh = family.shape(&options.style(s), &options.pose(p))?;
-        Ok(edge_graph_distances(&mesh.positions, &mesh.faces, &sources))
-    };
-    let mut table = vec![vec![Vec::new(); num_poses]; num_styles];
-    for s in 0..num_styles {
-        for p in 0..num_poses {
-            table[s][p] = distances(s, p)?;
-        }
-    }
-    let (mut same_style, mut same_pose) = (Vec::new(), Vec::new());
-    for s in 0..num_styles {
-        for p in 0..num_poses {
-            for q in p + 1..num_poses {
-                same_style.push(mean_relative_change(&table[s][p], &table[s][q]));
-            }
-            for t in s + 1..num_styles {
-                same_pose.push(mean_relative_change(&table[s][p], &table[t][p]));
+    for method in ["heat method", "edge-graph Dijkstra"] {
+        let mut table = vec![vec![Vec::new(); num_poses]; num_styles];
+        for s in 0..num_styles {
+            for p in 0..num_poses {
+                let mesh = family.shape(&options.style(s), &options.pose(p))?;
+                table[s][p] = if method == "heat method" {
+                    let sources = Sources::Vertices(sources.clone());
+                    geodesic_distances(&mesh.positions, &mesh.faces, &sources, &HeatOptions::default())?
+                        .values
+                } else {
+                    edge_graph_distances(&mesh.positions, &mesh.faces, &sources)
+                };
             }
         }
+        let (mut same_style, mut same_pose) = (Vec::new(), Vec::new());
+        for s in 0..num_styles {
+            for p in 0..num_poses {
+                for q in p + 1..num_poses {
+                    same_style.push(mean_relative_change(&table[s][p], &table[s][q]));
+                }
+                for t in s + 1..num_styles {
+                    same_pose.push(mean_relative_change(&table[s][p], &table[t][p]));
+                }
+            }
+        }
+        println!("{method}: same style, two poses: {}", summary(&same_style));
+        println!("{method}: two styles, same pose: {}", summary(&same_pose));
     }
-    let summary = |values: &[f64]| {
-        let mean = values.iter().sum::<f64>() / values.len() as f64;
-        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
-        let max = values.iter().copied().fold(0.0, f64::max);
-        format!(
-            "mean {:.2} %, min {:.2} %, max {:.2} % over {} pairs",
-            100.0 * mean,
-            100.0 * min,
-            100.0 * max,
-            values.len()
-        )
-    };
-    println!("same style, two poses: {}", summary(&same_style));
-    println!("two styles, same pose: {}", summary(&same_pose));
     Ok(())
 }

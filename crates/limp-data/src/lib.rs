@@ -1,4 +1,81 @@
-//! Datasets of deformable shapes for LIMP.
+//! Datasets of deformable shapes for LIMP: the dataset directory format, loaders that check
+//! vertex correspondence, a versioned and checksummed cache of target distance matrices,
+//! layouts of FAUST / TOSCA / SCAPE / labelled directories, seeded pair samplers, and the
+//! embedded default data: a procedural family of articulated quadrupeds.
+//!
+//! # Principal types
+//!
+//! - [`DatasetManifest`] / [`ShapeEntry`]: `dataset.toml` (name; per shape: file, style label,
+//!   pose label, [`Split`]). [`Dataset::load`] reads it and every mesh (OBJ, PLY, OFF through
+//!   `limp-mesh`), and checks that all shapes have the same vertex count and, by default, the
+//!   same faces ([`LoadOptions`]); errors name the offending file.
+//! - [`TargetCache`] + [`MetricComputer`]: per-shape `#V × #V` matrices stored as f32 or f64
+//!   files with a header (format version, `n`, options hash, input checksum, payload
+//!   checksum), rebuilt when the mesh or the metric's options change.
+//!   [`EuclideanDistances`], [`HeatGeodesicDistances`] (heat method, all pairs, symmetrized,
+//!   robust) and [`EdgeGraphDistances`] (Dijkstra proxy) are the computers provided.
+//! - [`scan_faust`], [`scan_tosca`], [`scan_scape`], [`scan_labeled`]: build the manifest of a
+//!   directory of meshes from its file names (or a labels file).
+//! - [`PairSampler`]: random, isometric (same style, different pose) and non-isometric
+//!   (different style) pairs; ChaCha8, serializable with serde for exact resumption.
+//! - [`ProceduralFamily`]: a quadruped template (≈ 2 000 vertices by default, closed genus-0,
+//!   minimum angle ≈ 28°) with 13 skinned bones; [`StyleParameters`] change proportions
+//!   (non-isometric), [`PoseParameters`] rotate joints (near-isometric).
+//!   [`write_procedural_dataset`] writes an `S × P` dataset directory from [`ProceduralOptions`].
+//!
+//! # Example
+//!
+//! ```
+//! use limp_data::{
+//!     Dataset, DatasetManifest, EuclideanDistances, LoadOptions, PairKind, PairSampler, ShapeEntry,
+//!     Split, write_shape,
+//! };
+//! use limp_mesh::TriMesh;
+//!
+//! # fn main() -> Result<(), limp_data::DataError> {
+//! let dir = tempfile::tempdir().unwrap();
+//! // Two "styles" of a tetrahedron (the second stretched), two "poses" each (here the same).
+//! let faces = vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+//! let mut shapes = Vec::new();
+//! for style in 0..2 {
+//!     let stretch = 1.0 + style as f64;
+//!     let positions = vec![[0.0, 0.0, 0.0], [stretch, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+//!     for pose in 0..2 {
+//!         let file = format!("s{style}p{pose}.off");
+//!         write_shape(&dir.path().join(&file), &TriMesh::new(positions.clone(), faces.clone()))?;
+//!         shapes.push(ShapeEntry {
+//!             file: file.into(),
+//!             style: style.to_string(),
+//!             pose: pose.to_string(),
+//!             split: Split::Train,
+//!         });
+//!     }
+//! }
+//! DatasetManifest::new("tetrahedra", shapes).write(dir.path())?;
+//!
+//! let dataset = Dataset::load(dir.path(), &LoadOptions::default())?;
+//! let targets = dataset.target_matrices(&EuclideanDistances, &dataset.default_cache())?;
+//! assert_eq!(targets[2].get(0, 1), 2.0); // style 1 is stretched twice along x
+//!
+//! let mut sampler = PairSampler::from_manifest(&dataset.manifest, Split::Train, 42);
+//! let (i, j) = sampler.sample(PairKind::Isometric)?;
+//! assert_eq!(dataset.manifest.shapes[i].style, dataset.manifest.shapes[j].style);
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! # Current state / limitations
+//!
+//! - The procedural template is extracted directly at the target resolution (surface nets,
+//!   Delaunay flips, relaxation); the [`TemplateDecimator`] step is pluggable but no
+//!   decimator is wired in by default (`limp-decimate` can implement it).
+//! - Skinning is linear-blend; bends stay ≤ 40° per joint at the default amplitude, where
+//!   its volume loss is small. Strong poses (amplitude 1.5) may self-intersect.
+//! - Measured isometry of the default family (3 styles × 3 poses, 64 sources; see README):
+//!   geodesic change between poses of one style ≈ 2.5 %, between styles in one pose ≈ 12 %.
+//! - Target matrices are held in memory in full (`#V²` entries per shape); a trainer for many
+//!   large shapes should load them per shape with [`TargetCache::load_or_compute`].
+//! - [`PairSampler`] scans its shapes per draw (O(shapes²)); fine for thousands of shapes.
 #![deny(missing_docs)]
 
 mod cache;
@@ -22,7 +99,8 @@ pub use io::{read_shape, write_shape};
 pub use layouts::{SplitRule, scan_faust, scan_labeled, scan_scape, scan_tosca};
 pub use manifest::{DatasetManifest, MANIFEST_FILE_NAME, MANIFEST_VERSION, ShapeEntry, Split};
 pub use metrics::{
-    EdgeGraphDistances, EuclideanDistances, edge_graph_distances, euclidean_distances,
+    EdgeGraphDistances, EuclideanDistances, HeatGeodesicDistances, edge_graph_distances,
+    euclidean_distances,
 };
 pub use procedural::{
     BONE_NAMES, NUM_BONES, NoDecimation, PoseParameters, ProceduralFamily, ProceduralOptions,

@@ -1,4 +1,5 @@
-//! Metric computers for the target cache: Euclidean distances, and shortest paths along mesh
+//! Metric computers for the target cache: Euclidean distances, geodesic distances by the heat
+//! method (`heat-geodesics`: all pairs, symmetrized, robust mode), and shortest paths along mesh
 //! edges (Dijkstra), a cheap proxy for geodesic distances that overestimates them by a few
 //! percent on irregular triangulations.
 
@@ -36,6 +37,42 @@ pub fn euclidean_distances(positions: &[[f64; 3]]) -> Vec<f64> {
         }
     });
     values
+}
+
+/// Geodesic distances by the heat method, all pairs, symmetrized (`(D + Dᵀ)/2`), with the
+/// options' robust mode (intrinsic Delaunay; on by default).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeatGeodesicDistances {
+    /// Options of the heat method; `symmetrize` is forced on (the targets are symmetric).
+    pub options: heat_geodesics::HeatOptions,
+}
+
+impl Default for HeatGeodesicDistances {
+    fn default() -> Self {
+        Self { options: heat_geodesics::HeatOptions { symmetrize: true, ..Default::default() } }
+    }
+}
+
+impl MetricComputer for HeatGeodesicDistances {
+    fn name(&self) -> &str {
+        "heat-geodesic"
+    }
+
+    fn fingerprint(&self) -> String {
+        // Only what changes the values: panel width and thread count do not.
+        let options = &self.options;
+        format!(
+            "heat v1 time_step={:?} epsilon={:?} robust={} poisson_regularization={:?} backend={:?}",
+            options.time_step, options.epsilon, options.robust, options.poisson_regularization, options.backend
+        )
+    }
+
+    fn compute(&self, mesh: &TriMesh) -> Result<Vec<f64>, String> {
+        let options = heat_geodesics::HeatOptions { symmetrize: true, ..self.options.clone() };
+        heat_geodesics::geodesic_distances(&mesh.positions, &mesh.faces, &heat_geodesics::Sources::All, &options)
+            .map(|matrix| matrix.values)
+            .map_err(|error| error.to_string())
+    }
 }
 
 /// Shortest-path distances along the edges of the mesh, all pairs: a proxy for geodesic
@@ -196,6 +233,34 @@ mod tests {
         mesh.positions.push([9.0, 9.0, 9.0]);
         let error = EdgeGraphDistances.compute(&mesh).unwrap_err();
         assert!(error.contains("vertex 16"), "{error}");
+    }
+
+    #[test]
+    fn heat_geodesics_are_symmetric_and_close_to_great_circles() {
+        let mut sphere = limp_mesh::generators::icosphere(3);
+        for p in &mut sphere.positions {
+            let length = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+            *p = p.map(|c| c / length);
+        }
+        let metric = HeatGeodesicDistances::default();
+        let values = metric.compute(&sphere).unwrap();
+        let n = sphere.num_vertices();
+        let (mut error, mut total) = (0.0, 0.0);
+        for row in 0..n {
+            for col in 0..n {
+                assert!((values[row * n + col] - values[col * n + row]).abs() < 1e-12);
+                let [a, b] = [sphere.positions[row], sphere.positions[col]];
+                let exact = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]).clamp(-1.0, 1.0).acos();
+                error += (values[row * n + col] - exact).abs();
+                total += exact;
+            }
+        }
+        // Crane et al. report about 1 % mean error at this resolution with t = h².
+        assert!(error / total < 0.03, "mean relative error {}", error / total);
+        let plain = HeatGeodesicDistances {
+            options: heat_geodesics::HeatOptions { robust: false, ..Default::default() },
+        };
+        assert_ne!(plain.fingerprint(), metric.fingerprint());
     }
 
     #[test]
