@@ -8,6 +8,40 @@
 //! This is based on: Crane, Weischedel, Wardetzky, "Geodesics in Heat" (2013), Algorithm 1,
 //! steps II–III, in the weak (integrated) form of DESIGN.md §4.
 
+/// Defines `fn name(args)` that runs `body(args)` through a copy compiled for AVX-512 or
+/// AVX2 + FMA when the CPU has them (the default x86-64 target is 2-wide SSE2), else directly.
+macro_rules! multiversioned {
+    ($(#[$meta:meta])* $vis:vis fn $name:ident($($argument:ident: $type:ty),* $(,)?) => $body:ident) => {
+        $(#[$meta])*
+        $vis fn $name($($argument: $type),*) {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx512f,avx2,fma")]
+                fn avx512($($argument: $type),*) {
+                    $body($($argument),*)
+                }
+                #[target_feature(enable = "avx2,fma")]
+                fn avx2($($argument: $type),*) {
+                    $body($($argument),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("fma")
+                {
+                    // SAFETY: the CPU supports the features `avx512` is compiled for.
+                    return unsafe { avx512($($argument),*) };
+                }
+                if std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+                {
+                    // SAFETY: the CPU supports the features `avx2` is compiled for.
+                    return unsafe { avx2($($argument),*) };
+                }
+            }
+            $body($($argument),*)
+        }
+    };
+}
+
 /// Columns per lane block.
 pub(crate) const LANES: usize = 8;
 
@@ -53,9 +87,20 @@ fn normalized_gradient(
 
 // === Forward: normalize the heat gradient and take the weak divergence
 
-/// `B = −Gᵀ W Y` for every column of the panel `u` (`B_v = −Σ_{f∋v} A_f ∇φ_v^f · Y_f`),
-/// written into `divergence` (overwritten).
-pub(crate) fn normalized_gradient_divergence(
+multiversioned! {
+    /// `B = −Gᵀ W Y` for every column of the panel `u` (`B_v = −Σ_{f∋v} A_f ∇φ_v^f · Y_f`),
+    /// written into `divergence` (overwritten).
+    pub(crate) fn normalized_gradient_divergence(
+    mesh: FaceData<'_>,
+    epsilon: f64,
+    blocks: usize,
+    u: &[Lane],
+    divergence: &mut [Lane],
+) => divergence_body
+}
+
+#[inline(always)]
+fn divergence_body(
     mesh: FaceData<'_>,
     epsilon: f64,
     blocks: usize,
@@ -110,10 +155,23 @@ impl FaceBars {
     }
 }
 
-/// Given `B̄` (panel `divergence_bar`) and the heat panel `u`, adds `Ū = Gᵀ Γ̄` to `u_bar` and
-/// the face bars (`Ā_f`, `∇φ̄`) summed over the panel's columns to `bars`:
-/// `Ȳ_f = −A_f Σ_c B̄_c ∇φ_c`, `Γ̄_f = (Ȳ_f − Y_f (Y_f·Ȳ_f)) / sqrt(|Γ_f|² + ε²)`.
-pub(crate) fn normalized_gradient_divergence_vjp(
+multiversioned! {
+    /// Given `B̄` (panel `divergence_bar`) and the heat panel `u`, adds `Ū = Gᵀ Γ̄` to `u_bar` and
+    /// the face bars (`Ā_f`, `∇φ̄`) summed over the panel's columns to `bars`:
+    /// `Ȳ_f = −A_f Σ_c B̄_c ∇φ_c`, `Γ̄_f = (Ȳ_f − Y_f (Y_f·Ȳ_f)) / sqrt(|Γ_f|² + ε²)`.
+    pub(crate) fn normalized_gradient_divergence_vjp(
+    mesh: FaceData<'_>,
+    epsilon: f64,
+    blocks: usize,
+    u: &[Lane],
+    divergence_bar: &[Lane],
+    u_bar: &mut [Lane],
+    bars: &mut FaceBars,
+) => divergence_vjp_body
+}
+
+#[inline(always)]
+fn divergence_vjp_body(
     mesh: FaceData<'_>,
     epsilon: f64,
     blocks: usize,
@@ -137,21 +195,24 @@ pub(crate) fn normalized_gradient_divergence_vjp(
                 divergence_bar[rows[1] + b],
                 divergence_bar[rows[2] + b],
             ];
+            // B_c = −A ∇φ_c·Y  ⇒  Ȳ = −A Σ_c B̄_c ∇φ_c, Ā = −Σ_c B̄_c ∇φ_c·Y, ∇φ̄_c = −A B̄_c Y.
+            // (Each statement is its own loop over the lanes, which the compiler vectorizes.)
+            let mut y_bar = [[0.0; LANES]; 2];
+            for c in 0..3 {
+                for l in 0..LANES {
+                    let weighted = area * db[c][l];
+                    y_bar[0][l] -= weighted * g[c][0];
+                    y_bar[1][l] -= weighted * g[c][1];
+                    area_bar[l] -= db[c][l] * (g[c][0] * y[0][l] + g[c][1] * y[1][l]);
+                    g_bar[c][0][l] -= weighted * y[0][l];
+                    g_bar[c][1][l] -= weighted * y[1][l];
+                }
+            }
             let mut gamma_bar = [[0.0; LANES]; 2];
             for l in 0..LANES {
-                // B_c = −A ∇φ_c·Y  ⇒  Ȳ = −A Σ_c B̄_c ∇φ_c, Ā = −Σ_c B̄_c ∇φ_c·Y, ∇φ̄_c = −A B̄_c Y.
-                let mut ybar_x = 0.0;
-                let mut ybar_y = 0.0;
-                for c in 0..3 {
-                    ybar_x -= area * db[c][l] * g[c][0];
-                    ybar_y -= area * db[c][l] * g[c][1];
-                    area_bar[l] -= db[c][l] * (g[c][0] * y[0][l] + g[c][1] * y[1][l]);
-                    g_bar[c][0][l] -= area * db[c][l] * y[0][l];
-                    g_bar[c][1][l] -= area * db[c][l] * y[1][l];
-                }
-                let along = y[0][l] * ybar_x + y[1][l] * ybar_y;
-                gamma_bar[0][l] = (ybar_x - y[0][l] * along) * inverse[l];
-                gamma_bar[1][l] = (ybar_y - y[1][l] * along) * inverse[l];
+                let along = y[0][l] * y_bar[0][l] + y[1][l] * y_bar[1][l];
+                gamma_bar[0][l] = (y_bar[0][l] - y[0][l] * along) * inverse[l];
+                gamma_bar[1][l] = (y_bar[1][l] - y[1][l] * along) * inverse[l];
             }
             // Γ = Σ_c u_c ∇φ_c  ⇒  ū_c = ∇φ_c·Γ̄, ∇φ̄_c += u_c Γ̄.
             for c in 0..3 {
@@ -171,10 +232,22 @@ pub(crate) fn normalized_gradient_divergence_vjp(
     }
 }
 
-/// `bar[slot(i, j)] −= Σ_columns left[i] · right[j]` over the slots of a CSC pattern: the
-/// restriction of `−L Rᵀ` to the pattern (the matrix bar of a solve `X = A⁻¹ B` is
-/// `−B̄_solved Xᵀ`).
-pub(crate) fn accumulate_outer_product_on_pattern(
+multiversioned! {
+    /// `bar[slot(i, j)] −= Σ_columns left[i] · right[j]` over the slots of a CSC pattern: the
+    /// restriction of `−L Rᵀ` to the pattern (the matrix bar of a solve `X = A⁻¹ B` is
+    /// `−B̄_solved Xᵀ`).
+    pub(crate) fn accumulate_outer_product_on_pattern(
+    col_offsets: &[usize],
+    row_indices: &[usize],
+    blocks: usize,
+    left: &[Lane],
+    right: &[Lane],
+    bar: &mut [f64],
+) => outer_product_body
+}
+
+#[inline(always)]
+fn outer_product_body(
     col_offsets: &[usize],
     row_indices: &[usize],
     blocks: usize,
@@ -194,6 +267,135 @@ pub(crate) fn accumulate_outer_product_on_pattern(
                 }
             }
             bar[slot] -= sum.iter().sum::<f64>();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cholesky::test_matrices::{grid_laplacian, unit_random};
+    use crate::cholesky::CholeskyBackend;
+
+    /// A Δ-complex-like face list on 7 vertices with arbitrary (algebraic) face data: the
+    /// kernels are polynomial/rational in their inputs, so any values test them.
+    fn random_faces(state: &mut u64) -> (Vec<[u32; 3]>, Vec<f64>, Vec<[[f64; 2]; 3]>) {
+        let faces = vec![[0, 1, 2], [2, 1, 3], [3, 4, 2], [4, 5, 6], [6, 0, 4], [1, 5, 3]];
+        let areas = faces.iter().map(|_| 0.5 + unit_random(state)).collect();
+        let gradients = faces
+            .iter()
+            .map(|_| [0, 1, 2].map(|_| [unit_random(state) - 0.5, unit_random(state) - 0.5]))
+            .collect();
+        (faces, areas, gradients)
+    }
+
+    fn divergence_loss(
+        mesh: FaceData<'_>,
+        epsilon: f64,
+        blocks: usize,
+        u: &[Lane],
+        bar: &[Lane],
+    ) -> f64 {
+        let mut out = vec![[0.0; LANES]; u.len()];
+        normalized_gradient_divergence(mesh, epsilon, blocks, u, &mut out);
+        out.iter().flatten().zip(bar.iter().flatten()).map(|(a, b)| a * b).sum()
+    }
+
+    #[test]
+    fn divergence_vjp_matches_central_differences() {
+        for (epsilon, seed) in [(0.0, 1u64), (0.3, 2)] {
+            let mut state = seed;
+            let (faces, mut areas, mut gradients) = random_faces(&mut state);
+            let blocks = 2;
+            let mut u: Vec<Lane> = (0..7 * blocks).map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5)).collect();
+            let bar: Vec<Lane> = (0..7 * blocks).map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5)).collect();
+            let mut u_bar = vec![[0.0; LANES]; u.len()];
+            let mut bars = FaceBars::zeros(faces.len());
+            let mesh = FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients };
+            normalized_gradient_divergence_vjp(mesh, epsilon, blocks, &u, &bar, &mut u_bar, &mut bars);
+            let step = 1e-6;
+            let check = |analytic: f64, plus: f64, minus: f64, what: &str| {
+                let fd = (plus - minus) / (2.0 * step);
+                assert!((fd - analytic).abs() <= 1e-6 * (1.0 + analytic.abs()), "{what}: {fd} vs {analytic}");
+            };
+            for i in 0..u.len() {
+                for l in 0..LANES {
+                    let original = u[i][l];
+                    u[i][l] = original + step;
+                    let mesh = FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients };
+                    let plus = divergence_loss(mesh, epsilon, blocks, &u, &bar);
+                    u[i][l] = original - step;
+                    let minus = divergence_loss(mesh, epsilon, blocks, &u, &bar);
+                    u[i][l] = original;
+                    check(u_bar[i][l], plus, minus, "u");
+                }
+            }
+            for f in 0..faces.len() {
+                let original = areas[f];
+                areas[f] = original + step;
+                let plus = divergence_loss(FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients }, epsilon, blocks, &u, &bar);
+                areas[f] = original - step;
+                let minus = divergence_loss(FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients }, epsilon, blocks, &u, &bar);
+                areas[f] = original;
+                check(bars.areas[f], plus, minus, "area");
+                for c in 0..3 {
+                    for k in 0..2 {
+                        let original = gradients[f][c][k];
+                        gradients[f][c][k] = original + step;
+                        let plus = divergence_loss(FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients }, epsilon, blocks, &u, &bar);
+                        gradients[f][c][k] = original - step;
+                        let minus = divergence_loss(FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients }, epsilon, blocks, &u, &bar);
+                        gradients[f][c][k] = original;
+                        check(bars.hat_gradients[f][c][k], plus, minus, "hat gradient");
+                    }
+                }
+            }
+        }
+    }
+
+    /// `L = ⟨C, A⁻¹ B⟩` ⇒ `Ā = −(A⁻¹C)(A⁻¹B)ᵀ` on the pattern; a symmetric perturbation of the
+    /// pair (i, j), (j, i) changes L by `Ā_ij + Ā_ji`.
+    #[test]
+    fn solve_vjp_on_the_pattern_matches_central_differences() {
+        let matrix = grid_laplacian(4, 5, 0.5, 3);
+        let n = matrix.num_rows;
+        let mut state = 9;
+        let b: Vec<Lane> = (0..n).map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5)).collect();
+        let c: Vec<Lane> = (0..n).map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5)).collect();
+        let solve = |values: &[f64], rhs: &[Lane]| {
+            let mut factorization = CholeskyBackend::Faer.analyze(matrix.pattern()).unwrap();
+            factorization.refactor(values).unwrap();
+            let mut x = rhs.to_vec();
+            factorization.solve_in_place(x.as_flattened_mut(), LANES);
+            x
+        };
+        let loss = |values: &[f64]| -> f64 {
+            solve(values, &b).iter().flatten().zip(c.iter().flatten()).map(|(x, y)| x * y).sum()
+        };
+        let x = solve(&matrix.values, &b);
+        let y = solve(&matrix.values, &c);
+        let mut bar = vec![0.0; matrix.values.len()];
+        accumulate_outer_product_on_pattern(&matrix.col_offsets, &matrix.row_indices, 1, &y, &x, &mut bar);
+        let slot_of = |i: usize, j: usize| {
+            (matrix.col_offsets[j]..matrix.col_offsets[j + 1]).find(|&s| matrix.row_indices[s] == i).unwrap()
+        };
+        let step = 1e-6;
+        for j in 0..n {
+            for s in matrix.col_offsets[j]..matrix.col_offsets[j + 1] {
+                let i = matrix.row_indices[s];
+                let mirror = slot_of(j, i);
+                let mut plus = matrix.values.clone();
+                let mut minus = matrix.values.clone();
+                plus[s] += step;
+                minus[s] -= step;
+                if mirror != s {
+                    plus[mirror] += step;
+                    minus[mirror] -= step;
+                }
+                let fd = (loss(&plus) - loss(&minus)) / (2.0 * step);
+                let analytic = if mirror == s { bar[s] } else { bar[s] + bar[mirror] };
+                assert!((fd - analytic).abs() <= 1e-7 * (1.0 + analytic.abs()), "slot ({i}, {j}): {fd} vs {analytic}");
+            }
         }
     }
 }

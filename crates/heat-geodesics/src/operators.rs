@@ -225,3 +225,95 @@ impl Operators {
         edge_bar
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cholesky::test_matrices::unit_random;
+
+    /// The octahedron, as faces and its 12 edge lengths; stretching edge `[0, 2]` makes the
+    /// angles opposite it obtuse, so robust mode flips it.
+    fn octahedron(stretch: f64) -> (EdgeTopology, Vec<[u32; 3]>, Vec<f64>) {
+        let faces = vec![[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+        let topology = EdgeTopology::new(6, &faces).unwrap();
+        let mut state = 5;
+        let lengths = topology
+            .edges
+            .iter()
+            .map(|&e| if e == [0, 2] { stretch } else { 1.4 + 0.1 * unit_random(&mut state) })
+            .collect();
+        (topology, faces, lengths)
+    }
+
+    /// `⟨P̄, P⟩ + ⟨H̄, H⟩ + ⟨Ā, A⟩ + ⟨∇φ̄, ∇φ⟩` for the operators of `lengths`.
+    fn loss(
+        topology: &EdgeTopology,
+        faces: &[[u32; 3]],
+        lengths: &[f64],
+        options: &HeatOptions,
+        bars: (&[f64], &[f64], &FaceBars),
+    ) -> (f64, usize) {
+        let operators = Operators::build(6, topology, faces, lengths, options, None).unwrap();
+        let diagonal = operators.pattern.assembly.diagonal_slots().to_vec();
+        let mut poisson = operators.stiffness.clone();
+        let mut heat: Vec<f64> = operators.stiffness.iter().map(|s| operators.time * s).collect();
+        for (i, &slot) in diagonal.iter().enumerate() {
+            poisson[slot] += operators.poisson_mass_scale * operators.mass[i];
+            heat[slot] += operators.mass[i];
+        }
+        let (poisson_bar, heat_bar, face_bars) = bars;
+        let mut total: f64 = poisson.iter().zip(poisson_bar).map(|(a, b)| a * b).sum::<f64>()
+            + heat.iter().zip(heat_bar).map(|(a, b)| a * b).sum::<f64>();
+        for f in 0..faces.len() {
+            total += operators.areas[f] * face_bars.areas[f];
+            for c in 0..3 {
+                for k in 0..2 {
+                    total += operators.hat_gradients[f][c][k] * face_bars.hat_gradients[f][c][k];
+                }
+            }
+        }
+        (total, operators.delaunay.as_ref().map_or(0, |d| d.num_flips))
+    }
+
+    #[test]
+    fn geometry_vjp_matches_central_differences_in_plain_and_robust_mode() {
+        let (topology, faces, lengths) = octahedron(2.6);
+        let variants = [
+            HeatOptions { robust: false, ..Default::default() },
+            HeatOptions::default(),
+            HeatOptions { time_step: TimeStep::Absolute(0.3), poisson_regularization: 0.1, ..Default::default() },
+        ];
+        for options in variants {
+            let reference = Operators::build(6, &topology, &faces, &lengths, &options, None).unwrap();
+            let mut state = 11;
+            let nnz = reference.stiffness.len();
+            let poisson_bar: Vec<f64> = (0..nnz).map(|_| unit_random(&mut state) - 0.5).collect();
+            let heat_bar: Vec<f64> = (0..nnz).map(|_| unit_random(&mut state) - 0.5).collect();
+            let mut face_bars = FaceBars::zeros(faces.len());
+            for f in 0..faces.len() {
+                face_bars.areas[f] = unit_random(&mut state) - 0.5;
+                face_bars.hat_gradients[f] = [0, 1, 2].map(|_| [unit_random(&mut state) - 0.5, unit_random(&mut state) - 0.5]);
+            }
+            let bars = (&poisson_bar[..], &heat_bar[..], &face_bars);
+            let (_, flips) = loss(&topology, &faces, &lengths, &options, bars);
+            assert_eq!(flips > 0, options.robust, "robust mode must flip the stretched edge");
+            let analytic = reference.vjp(&options, &poisson_bar, &heat_bar, &face_bars);
+            let step = 1e-6;
+            for e in 0..lengths.len() {
+                let mut plus = lengths.clone();
+                plus[e] += step;
+                let mut minus = lengths.clone();
+                minus[e] -= step;
+                let (high, flips_plus) = loss(&topology, &faces, &plus, &options, bars);
+                let (low, flips_minus) = loss(&topology, &faces, &minus, &options, bars);
+                assert_eq!((flips_plus, flips_minus), (flips, flips), "same flips on both sides");
+                let fd = (high - low) / (2.0 * step);
+                assert!(
+                    (fd - analytic[e]).abs() <= 1e-6 * (1.0 + analytic[e].abs()),
+                    "{options:?} edge {e}: {fd} vs {}",
+                    analytic[e]
+                );
+            }
+        }
+    }
+}

@@ -146,3 +146,36 @@ pub fn relative_errors(distances: &[f64], exact: &[f64]) -> (f64, f64) {
     }
     (relative / count as f64, absolute / total)
 }
+
+/// A `columns × rows` torus (radii 3 and 1), `columns · rows` vertices.
+pub fn torus(columns: usize, rows: usize) -> Mesh {
+    let mut positions = Vec::with_capacity(columns * rows);
+    for j in 0..rows {
+        let v = 2.0 * std::f64::consts::PI * j as f64 / rows as f64;
+        for i in 0..columns {
+            let u = 2.0 * std::f64::consts::PI * i as f64 / columns as f64;
+            let r = 3.0 + v.cos();
+            positions.push([r * u.cos(), r * u.sin(), v.sin()]);
+        }
+    }
+    let index = |i: usize, j: usize| ((j % rows) * columns + i % columns) as u32;
+    let mut faces = Vec::with_capacity(2 * columns * rows);
+    for j in 0..rows {
+        for i in 0..columns {
+            let (a, b, c, d) = (index(i, j), index(i + 1, j), index(i + 1, j + 1), index(i, j + 1));
+            faces.extend([[a, b, c], [a, c, d]]);
+        }
+    }
+    Mesh { positions, faces }
+}
+
+/// The benchmark meshes by name: `bumpy1000` (the committed decimated mesh, n = 1001),
+/// `sphere2562` (icosphere level 4), `torus6890` (130 × 53).
+pub fn named_mesh(name: &str) -> Mesh {
+    match name {
+        "bumpy1000" => read_mesh(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/bumpy_decimated.off")),
+        "sphere2562" => icosphere(4),
+        "torus6890" => torus(130, 53),
+        other => panic!("unknown mesh {other} (bumpy1000, sphere2562, torus6890)"),
+    }
+}
