@@ -52,19 +52,15 @@ fn decimates_a_collection_with_shared_faces_and_the_kept_map() {
     for (i, stretch) in [1.0, 1.5, 0.7].iter().enumerate() {
         let positions =
             template.positions.iter().map(|p| [p[0] * stretch, p[1], p[2] / stretch]).collect();
-        write_mesh(shapes.join(format!("shape_{i}.off")), &TriMesh::new(positions, template.faces.clone()))
-            .unwrap();
+        write_mesh(
+            shapes.join(format!("shape_{i}.off")),
+            &TriMesh::new(positions, template.faces.clone()),
+        )
+        .unwrap();
     }
     let out = dir.join("out");
-    let run = limp(&[
-        "decimate",
-        "--collection",
-        text(&shapes),
-        "-o",
-        text(&out),
-        "--vertices",
-        "150",
-    ]);
+    let run =
+        limp(&["decimate", "--collection", text(&shapes), "-o", text(&out), "--vertices", "150"]);
     assert!(run.status.success(), "{}", stderr(&run));
     let kept: Vec<u32> = std::fs::read_to_string(out.join("kept_vertices.txt"))
         .unwrap()
@@ -113,7 +109,14 @@ fn bad_input_fails_with_a_message_naming_the_file() {
     write_mesh(&a, &generators::icosphere(1)).unwrap();
     write_mesh(&b, &generators::octahedron()).unwrap();
     let run = limp(&[
-        "decimate", "--collection", text(&a), text(&b), "-o", text(&dir.join("o")), "--vertices", "10",
+        "decimate",
+        "--collection",
+        text(&a),
+        text(&b),
+        "-o",
+        text(&dir.join("o")),
+        "--vertices",
+        "10",
     ]);
     assert!(!run.status.success());
     assert!(stderr(&run).contains("b.obj"), "{}", stderr(&run));

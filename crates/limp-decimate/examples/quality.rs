@@ -12,7 +12,7 @@ use limp_decimate::metrics::{
     bounding_box_diagonal, hausdorff_distance, max_corner_angle_degrees, min_corner_angle_degrees,
     non_delaunay_edge_fraction,
 };
-use limp_decimate::{DecimateOptions, Placement, decimate_arrays};
+use limp_decimate::{DecimateOptions, Placement, decimate_arrays, decimate_collection};
 
 /// Hausdorff samples per face on each side (plus every vertex).
 const SAMPLES_PER_FACE: usize = 20;
@@ -73,4 +73,38 @@ fn main() {
         plain.min_angle_degrees = 0.0;
         report("plain QEM (no quality, no flips)", &positions, &faces, &plain);
     }
+    joint(target);
+}
+
+/// Joint decimation of 100 posed copies of the noisy blob: worst shape's numbers.
+fn joint(target: usize) {
+    let (template, faces) = common::noisy_blob(26, 0.2, 7);
+    let shapes: Vec<Vec<[f64; 3]>> = (0..100).map(|i| common::posed(&template, i)).collect();
+    let views: Vec<&[[f64; 3]]> = shapes.iter().map(Vec::as_slice).collect();
+    let worst = |f: &dyn Fn(usize) -> f64| (0..shapes.len()).map(f).fold(0.0, f64::max);
+    let input_angle = worst(&|s| max_corner_angle_degrees(&shapes[s], &faces));
+    println!(
+        "\n== joint: 100 posed shapes of the noisy blob; worst input max angle {input_angle:.2}°"
+    );
+    let start = Instant::now();
+    let out = decimate_collection(&views, &faces, &DecimateOptions::vertices(target))
+        .expect("decimation succeeds");
+    let seconds = start.elapsed().as_secs_f64();
+    let hausdorff = worst(&|s| {
+        hausdorff_distance(&shapes[s], &faces, &out.positions[s], &out.faces, SAMPLES_PER_FACE)
+            / bounding_box_diagonal(&shapes[s])
+    });
+    println!(
+        "{:<34} V={:>5} F={:>5} | worst shape: Hausdorff {:.4} % of diag | max angle {:6.2}° | \
+         non-Delaunay {:5.2} % | flips {} | relax {} | {:.2} s (one run)",
+        "default (subset, quality, flips)",
+        out.kept_vertices.len(),
+        out.faces.len(),
+        100.0 * hausdorff,
+        worst(&|s| max_corner_angle_degrees(&out.positions[s], &out.faces)),
+        100.0 * worst(&|s| non_delaunay_edge_fraction(&out.positions[s], &out.faces)),
+        out.num_flips,
+        out.num_relaxations,
+        seconds
+    );
 }

@@ -13,7 +13,7 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use crate::connectivity::{CornerTable, NONE, next, prev};
-use crate::flip::flip_towards_delaunay;
+use crate::flip::{FlipGuards, flip_towards_delaunay};
 use crate::geometry::{
     Point, cross, dot, extreme_angle_cosines, norm_squared, sub, triangle_normal,
 };
@@ -227,8 +227,11 @@ pub(crate) fn run(
     let mut collapser = Collapser::new(table, positions, num_shapes, options);
     collapser.collapse_to_target()?;
     let num_flips = if options.delaunay_flips {
-        let cos_dihedral = options.max_flip_dihedral_degrees.to_radians().cos();
-        flip_towards_delaunay(&mut collapser.table, &collapser.positions, num_shapes, cos_dihedral)
+        let guards = FlipGuards {
+            cos_max_dihedral: options.max_flip_dihedral_degrees.to_radians().cos(),
+            cos_max_angle: options.max_angle_degrees.to_radians().cos(),
+        };
+        flip_towards_delaunay(&mut collapser.table, &collapser.positions, num_shapes, guards)
     } else {
         0
     };
@@ -638,8 +641,7 @@ impl<'o> Collapser<'o> {
             }
             if moves_keep {
                 for &[_, a, b] in ring_keep {
-                    if a != remove && b != remove && !faces.scan(at(keep), position, at(a), at(b))
-                    {
+                    if a != remove && b != remove && !faces.scan(at(keep), position, at(a), at(b)) {
                         return None;
                     }
                 }

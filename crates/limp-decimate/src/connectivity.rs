@@ -18,7 +18,7 @@ pub(crate) fn next(corner: u32) -> u32 {
 
 #[inline]
 pub(crate) fn prev(corner: u32) -> u32 {
-    if corner % 3 == 0 { corner + 2 } else { corner - 1 }
+    if corner.is_multiple_of(3) { corner + 2 } else { corner - 1 }
 }
 
 /// Oriented manifold connectivity of a triangle mesh, editable in place.

@@ -8,21 +8,31 @@
 use std::f64::consts::PI;
 
 use crate::connectivity::{CornerTable, NONE, next, prev};
-use crate::geometry::{Point, corner_angle, dot, norm_squared, triangle_normal};
+use crate::geometry::{
+    Point, corner_angle, dot, extreme_angle_cosines, norm_squared, triangle_normal,
+};
 
 /// An edge is flipped only when its opposite angles exceed π by more than this (radians), so
 /// that co-circular quads (sum exactly π, up to rounding) do not flip back and forth.
 const FLIP_TOLERANCE: f64 = 1e-9;
 
+/// The guards of a flip, as cosines.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FlipGuards {
+    /// Both triangle pairs (before and after) meet at a dihedral angle at most this.
+    pub(crate) cos_max_dihedral: f64,
+    /// A flip may not create an angle above this unless the pair already had a larger one.
+    pub(crate) cos_max_angle: f64,
+}
+
 /// Lawson flips on the live faces of `table` until every flippable edge is Delaunay (on
 /// average over the shapes), returning the number of flips. A flip must hold on every shape:
-/// both triangle pairs (before and after) meet at a dihedral angle whose cosine is at least
-/// `cos_max_dihedral`, and the new triangles are not degenerate.
+/// nearly flat before and after, no degenerate triangle, no new angle above the guard.
 pub(crate) fn flip_towards_delaunay(
     table: &mut CornerTable,
     positions: &[Point],
     num_shapes: usize,
-    cos_max_dihedral: f64,
+    guards: FlipGuards,
 ) -> usize {
     let mut stack: Vec<u32> = (0..table.vertex.len() as u32)
         .filter(|&c| {
@@ -41,7 +51,7 @@ pub(crate) fn flip_towards_delaunay(
         if num_flips == max_flips {
             break;
         }
-        if !should_flip(table, positions, num_shapes, cos_max_dihedral, c, &mut fan) {
+        if !should_flip(table, positions, num_shapes, guards, c, &mut fan) {
             continue;
         }
         let outer = flip(table, c);
@@ -56,10 +66,11 @@ fn should_flip(
     table: &CornerTable,
     positions: &[Point],
     num_shapes: usize,
-    cos_max_dihedral: f64,
+    guards: FlipGuards,
     c: u32,
     fan: &mut Vec<u32>,
 ) -> bool {
+    let cos_max_dihedral = guards.cos_max_dihedral;
     let o = table.opposite[c as usize];
     if o == NONE {
         return false;
@@ -96,8 +107,7 @@ fn should_flip(
         let (px, pu, pw, py) = (at(x), at(u), at(w), at(y));
         let old = [triangle_normal(px, pu, pw), triangle_normal(py, pw, pu)];
         let new = [triangle_normal(px, pu, py), triangle_normal(py, pw, px)];
-        if !within(old[0], old[1], cos_max_dihedral) || !within(new[0], new[1], cos_max_dihedral)
-        {
+        if !within(old[0], old[1], cos_max_dihedral) || !within(new[0], new[1], cos_max_dihedral) {
             return false;
         }
         // Each new face must agree with both old ones (no fold over the quad).
@@ -105,6 +115,14 @@ fn should_flip(
             if !within(n, old[0], cos_max_dihedral) || !within(n, old[1], cos_max_dihedral) {
                 return false;
             }
+        }
+        // On a curved surface the Delaunay flip can open a large angle; keep it below the
+        // guard unless the pair already had a larger one.
+        let worst = |a: (f64, f64), b: (f64, f64)| a.0.min(b.0);
+        let old_worst = worst(extreme_angle_cosines(px, pu, pw), extreme_angle_cosines(py, pw, pu));
+        let new_worst = worst(extreme_angle_cosines(px, pu, py), extreme_angle_cosines(py, pw, px));
+        if new_worst < guards.cos_max_angle && new_worst < old_worst {
+            return false;
         }
     }
     // === Manifold: the new diagonal x–y must not exist already
@@ -163,13 +181,20 @@ fn flip(table: &mut CornerTable, c: u32) -> [u32; 4] {
 mod tests {
     use super::*;
 
+    fn test_guards() -> FlipGuards {
+        FlipGuards {
+            cos_max_dihedral: 20f64.to_radians().cos(),
+            cos_max_angle: 150f64.to_radians().cos(),
+        }
+    }
+
     #[test]
     fn a_long_diagonal_of_a_flat_rhombus_is_flipped_to_the_short_one() {
         // Rhombus with the long diagonal 0–2 as the shared edge: angles at 1 and 3 are obtuse.
         let positions = [[0.0, 0.0, 0.0], [2.0, -0.5, 0.0], [4.0, 0.0, 0.0], [2.0, 0.5, 0.0]];
         let faces = [[0, 1, 2], [0, 2, 3]];
         let mut table = CornerTable::new(4, &faces).unwrap();
-        let flips = flip_towards_delaunay(&mut table, &positions, 1, 20f64.to_radians().cos());
+        let flips = flip_towards_delaunay(&mut table, &positions, 1, test_guards());
         assert_eq!(flips, 1);
         let mut edges: Vec<[u32; 2]> = (0..2)
             .flat_map(|f| {
@@ -202,6 +227,6 @@ mod tests {
         let positions = [[0.0, 0.0, 0.0], [2.0, -0.5, 0.8], [4.0, 0.0, 0.0], [2.0, 0.5, 0.8]];
         let faces = [[0, 1, 2], [0, 2, 3]];
         let mut table = CornerTable::new(4, &faces).unwrap();
-        assert_eq!(flip_towards_delaunay(&mut table, &positions, 1, 20f64.to_radians().cos()), 0);
+        assert_eq!(flip_towards_delaunay(&mut table, &positions, 1, test_guards()), 0);
     }
 }

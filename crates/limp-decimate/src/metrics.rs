@@ -42,7 +42,7 @@ pub fn non_delaunay_edge_fraction(positions: &[[f64; 3]], faces: &[[u32; 3]]) ->
             sides.push((a.min(b), a.max(b), angle));
         }
     }
-    sides.sort_unstable_by(|s, t| (s.0, s.1).cmp(&(t.0, t.1)));
+    sides.sort_unstable_by_key(|s| (s.0, s.1));
     let (mut interior, mut bad) = (0usize, 0usize);
     let mut i = 0;
     while i < sides.len() {

@@ -39,8 +39,8 @@ pub struct DecimateOptions {
     /// A collapse may not rotate the normal of any face it moves by more than this (degrees).
     /// Folds are rejected whatever this value.
     pub max_normal_deviation_degrees: f64,
-    /// Sliver guard: a collapse may not create a triangle with a larger angle than this
-    /// (degrees) unless the faces it replaces already had a larger one.
+    /// Sliver guard: a collapse (or a flip) may not create a triangle with a larger angle than
+    /// this (degrees) unless the faces it replaces already had a larger one.
     pub max_angle_degrees: f64,
     /// Sliver guard: a collapse may not create a triangle with a smaller angle than this
     /// (degrees) unless the faces it replaces already had a smaller one.

@@ -3,6 +3,8 @@
 //! This is based on: M. Garland and P. S. Heckbert, "Surface simplification using quadric
 //! error metrics", SIGGRAPH 1997 (§5, with area-weighted face planes and boundary planes).
 
+use std::cmp::Ordering;
+
 use crate::geometry::{Point, cross, dot, norm_squared, sub};
 
 /// `Q(x) = xᵀ A x + 2 bᵀ x + c`, with `A` symmetric, plus the total weight of its planes.
@@ -48,7 +50,12 @@ impl Quadric {
 
     /// The plane through the edge (p, q) perpendicular to the face normal `face_normal`,
     /// weighted by `weight · |q − p|²`; `None` when the edge or the normal is degenerate.
-    pub(crate) fn boundary_edge(p: Point, q: Point, face_normal: Point, weight: f64) -> Option<Self> {
+    pub(crate) fn boundary_edge(
+        p: Point,
+        q: Point,
+        face_normal: Point,
+        weight: f64,
+    ) -> Option<Self> {
         let edge = sub(q, p);
         let m = cross(edge, face_normal);
         let length = norm_squared(m).sqrt();
@@ -102,7 +109,8 @@ impl Quadric {
         // Below 1e-9 the solve amplifies rounding enough to throw the point far off the surface
         // (flat or cylindrical neighbourhoods have an exactly singular A).
         let scale = (m00 + m11 + m22) / 3.0;
-        if !(det.abs() > 1e-9 * scale * scale * scale) {
+        // Written so that a NaN determinant also counts as singular.
+        if det.abs().partial_cmp(&(1e-9 * scale * scale * scale)) != Some(Ordering::Greater) {
             return None;
         }
         let c11 = m00 * m22 - m02 * m02;

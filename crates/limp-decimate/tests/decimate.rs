@@ -80,8 +80,10 @@ fn noisy_blob_reaches_the_exact_count_with_topology_orientation_and_map_kept() {
     for target in [1000, 500, 137] {
         let out = decimate(&mesh, &DecimateOptions::vertices(target)).unwrap();
         check_decimation(&mesh, &out, target, true);
-        let (volume_in, volume_out) =
-            (signed_volume(&mesh.positions, &mesh.faces), signed_volume(&out.positions, &out.faces));
+        let (volume_in, volume_out) = (
+            signed_volume(&mesh.positions, &mesh.faces),
+            signed_volume(&out.positions, &out.faces),
+        );
         assert!(volume_out > 0.0 && (volume_out / volume_in - 1.0).abs() < 0.1);
     }
 }

@@ -118,13 +118,13 @@ fn run_collection(args: &Args, options: &DecimateOptions) -> Result<()> {
     }
     let shapes: Vec<&[[f64; 3]]> = meshes.iter().map(|m| m.positions.as_slice()).collect();
     let start = Instant::now();
-    let out = decimate_collection(&shapes, &first.faces, options).with_context(|| {
-        format!("cannot decimate the collection of {} shapes", files.len())
-    })?;
+    let out = decimate_collection(&shapes, &first.faces, options)
+        .with_context(|| format!("cannot decimate the collection of {} shapes", files.len()))?;
     let elapsed = start.elapsed();
 
-    fs::create_dir_all(&args.output)
-        .with_context(|| format!("{}: cannot create the output directory", args.output.display()))?;
+    fs::create_dir_all(&args.output).with_context(|| {
+        format!("{}: cannot create the output directory", args.output.display())
+    })?;
     let results: Vec<TriMesh> = (0..meshes.len()).map(|s| out.shape_mesh(s)).collect();
     for (file, result) in files.iter().zip(&results) {
         let name = file.file_name().expect("collection files have names");
@@ -132,7 +132,8 @@ fn run_collection(args: &Args, options: &DecimateOptions) -> Result<()> {
     }
     let kept_path = args.output.join(KEPT_VERTICES_FILE);
     let kept: String = out.kept_vertices.iter().map(|v| format!("{v}\n")).collect();
-    fs::write(&kept_path, kept).with_context(|| format!("{}: cannot write", kept_path.display()))?;
+    fs::write(&kept_path, kept)
+        .with_context(|| format!("{}: cannot write", kept_path.display()))?;
     println!(
         "{} shapes → {}: {} → {} vertices, {} faces, in {:.1} ms (kept vertices in {})",
         meshes.len(),
@@ -187,9 +188,8 @@ fn collection_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     }
     let mut names = HashSet::new();
     for file in &files {
-        let name = file
-            .file_name()
-            .with_context(|| format!("{}: not a file name", file.display()))?;
+        let name =
+            file.file_name().with_context(|| format!("{}: not a file name", file.display()))?;
         ensure!(
             names.insert(name.to_owned()),
             "{}: two inputs are named {} and would overwrite each other in the output directory",
