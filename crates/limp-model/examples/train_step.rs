@@ -2,7 +2,7 @@
 //! run it under `/usr/bin/time -v` for the peak memory.
 //!
 //! `cargo run --release -p limp-model --example train_step -- small 10 [batch] [points]`
-//! (environment: `LIMP_CACHE=1` turns dfdx's allocation cache on, `LIMP_KERNELS=reference`
+//! (environment: `LIMP_CACHE=0` turns dfdx's allocation cache off, `LIMP_KERNELS=reference`
 //! uses dfdx's own ops instead of the fused kernels)
 
 use std::time::Instant;
@@ -22,9 +22,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let points: usize = arguments.get(3).map_or(Ok(2500), |text| text.parse())?;
 
     let config = ModelConfig::preset(preset, points);
-    // LIMP_CACHE=1 turns dfdx's allocation cache on; LIMP_KERNELS=reference uses dfdx's own ops.
+    // LIMP_CACHE=0 turns dfdx's allocation cache off; LIMP_KERNELS=reference uses dfdx's own ops.
     let device = dfdx::prelude::Cpu::default();
-    if std::env::var("LIMP_CACHE").as_deref() == Ok("1") {
+    if std::env::var("LIMP_CACHE").as_deref() != Ok("0") {
         dfdx::tensor::Cache::enable_cache(&device);
     }
     let mut model = DfdxVae::with_device(device, config, TrainingOptions::default())?;

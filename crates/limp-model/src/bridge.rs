@@ -13,6 +13,7 @@
 
 use dfdx::prelude::*;
 
+use crate::memory::tensor_from_host;
 use crate::ops::fused::host_copy;
 use crate::ops::{ExternalValue, Matrix, Scalar};
 
@@ -38,11 +39,11 @@ where
     F: FnOnce(&[f64]) -> Result<ExternalValue, E>,
 {
     let (x, mut tape) = x.contiguous().split_tape();
-    let positions: Vec<f64> = host_copy(&x).into_iter().map(f64::from).collect();
+    let positions: Vec<f64> = host_copy(&x).iter().map(|&value| f64::from(value)).collect();
     let (value, gradient) = loss(&positions)?;
     check_gradient_length(&gradient, positions.len());
     let gradient: Vec<f32> = gradient.into_iter().map(|g| g as f32).collect();
-    let y = x.device().tensor_from_vec(vec![value as f32], ());
+    let y = tensor_from_host(x.device(), &[value as f32], ());
     let (x_ghost, y_ghost) = (x.ghost(), y.ghost());
     tape.add_backward_op(move |grads| {
         let upstream = grads.get_or_alloc_mut(&y_ghost)?[0];
@@ -72,7 +73,7 @@ where
     let (value, gradient) = loss(&positions)?;
     check_gradient_length(&gradient, positions.len());
     let gradient: Vec<f32> = gradient.into_iter().map(|g| g as f32).collect();
-    let constant = x.device().tensor_from_vec(gradient, shape);
+    let constant = tensor_from_host(x.device(), &gradient, shape);
     let inner = (x * constant).sum::<(), Axes2<0, 1>>();
     let inner_value = inner.as_vec()[0];
     Ok((inner + (value as f32 - inner_value), value))

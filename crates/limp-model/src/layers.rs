@@ -12,6 +12,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::{BatchNormConfig, MAX_STACK_DEPTH};
+use crate::memory::tensor_from_host;
 use crate::ops::{Activation, Kernels, Matrix, ModelDevice, Vector, reference};
 use crate::runtime_shape::tensor_options;
 
@@ -65,8 +66,8 @@ impl<D: ModelDevice> Dense<D> {
         };
         let bias_length = bias.len();
         Self {
-            weight: device.tensor_from_vec(weight, (outputs, inputs)),
-            bias: device.tensor_from_vec(bias, (bias_length,)),
+            weight: tensor_from_host(device, &weight, (outputs, inputs)),
+            bias: tensor_from_host(device, &bias, (bias_length,)),
         }
     }
 

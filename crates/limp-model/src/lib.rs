@@ -80,6 +80,7 @@ pub mod codec;
 pub mod config;
 pub mod error;
 pub mod layers;
+pub mod memory;
 pub mod network;
 pub mod ops;
 mod runtime_shape;

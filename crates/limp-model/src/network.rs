@@ -13,6 +13,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::config::ModelConfig;
 use crate::layers::{Dense, LayerSpec, LayerStack, RunOptions};
+use crate::memory::tensor_from_host;
 use crate::ops::{Activation, Matrix, ModelDevice};
 
 /// The layer specs of every stack, derived from a [`ModelConfig`].
@@ -254,7 +255,7 @@ impl<D: ModelDevice> VaeNetwork<D> {
         let raw = transform.out.forward(hidden, Activation::Identity, run.kernels);
         let identity: Vec<f32> =
             (0..batch).flat_map(|_| [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]).collect();
-        let identity = raw.device().tensor_from_vec(identity, (batch, 9));
+        let identity = tensor_from_host(raw.device(), &identity, (batch, 9));
         raw + identity
     }
 

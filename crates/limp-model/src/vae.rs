@@ -23,6 +23,7 @@ use crate::codec::{DecodedShapes, Encoding, ExternalLoss, LatentPlan, ShapeCodec
 use crate::config::ModelConfig;
 use crate::error::{CheckpointError, ModelError};
 use crate::layers::{Mode, RunOptions};
+use crate::memory::tensor_from_host;
 use crate::network::{NetworkSpecs, VaeNetwork};
 use crate::ops::{BridgeMethod, ExternalValue, Kernels, Matrix, ModelDevice};
 
@@ -53,19 +54,19 @@ pub struct DfdxVae<D: ModelDevice = Cpu> {
 }
 
 impl DfdxVae<Cpu> {
-    /// A new model on the CPU.
-    ///
-    /// dfdx's allocation cache (`enable_cache`) stays off: the fused kernels hand host-allocated
-    /// buffers to dfdx, and the cache, which has no size limit, keeps every one of them when
-    /// it is dropped (measured with `small`: 0.37 GB peak after 5 steps, 1.1 GB after 20), while
-    /// saving no CPU time here.
+    /// A new model on the CPU, with dfdx's allocation cache on (see [`crate::memory`]: every
+    /// host-built tensor of this crate is allocated by dfdx, so the cache stays bounded).
     pub fn new(config: ModelConfig, options: TrainingOptions) -> Result<Self, ModelError> {
-        Self::with_device(Cpu::default(), config, options)
+        let device = Cpu::default();
+        device.enable_cache();
+        Self::with_device(device, config, options)
     }
 
     /// Restores a model from a checkpoint on the CPU (its config comes from the file).
     pub fn from_checkpoint(path: &Path) -> Result<Self, CheckpointError> {
-        Self::from_checkpoint_on(Cpu::default(), path)
+        let device = Cpu::default();
+        device.enable_cache();
+        Self::from_checkpoint_on(device, path)
     }
 }
 
@@ -180,7 +181,7 @@ impl<D: ModelDevice> DfdxVae<D> {
 
     fn input_tensor(&self, positions: &[[f32; 3]]) -> Matrix<D> {
         let flat: Vec<f32> = positions.iter().flatten().copied().collect();
-        self.device.tensor_from_vec(flat, (positions.len(), 3))
+        tensor_from_host(&self.device, &flat, (positions.len(), 3))
     }
 
     /// The plan's mixing matrices `(M, B)` for each block and the block masks `(M, L)`.
@@ -318,7 +319,7 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
             return Err(ModelError::BatchTooSmall { batch: rows });
         }
         let run = self.run_options();
-        let codes = self.device.tensor_from_vec(codes.to_vec(), (rows, latent));
+        let codes = tensor_from_host(&self.device, codes, (rows, latent));
         let decoded = self.network.decode(codes, &self.specs, &run).as_vec();
         Ok(decoded.chunks_exact(3).map(|point| [point[0], point[1], point[2]]).collect())
     }
@@ -347,7 +348,7 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
             Mode::Train => {
                 let noise: Vec<f32> =
                     (0..batch * latent).map(|_| self.rng.sample(StandardNormal)).collect();
-                let noise = self.device.tensor_from_vec(noise, (batch, latent));
+                let noise = tensor_from_host(&self.device, &noise, (batch, latent));
                 mean.retaped::<Owned<D>>()
                     + (log_variance.retaped::<Owned<D>>() * 0.5).exp() * noise
             }
@@ -362,9 +363,9 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
 
         // === Form the plan's codes: per block, a linear combination of the sampled codes.
         let mix = |values: Vec<f32>| {
-            self.device.tensor_from_vec(values, (rows, batch)).retaped::<Owned<D>>()
+            tensor_from_host(&self.device, &values, (rows, batch)).retaped::<Owned<D>>()
         };
-        let mask = |values: Vec<f32>| self.device.tensor_from_vec(values, (rows, latent));
+        let mask = |values: Vec<f32>| tensor_from_host(&self.device, &values, (rows, latent));
         let mixed = mix(intrinsic).matmul(codes.retaped::<Owned<D>>()) * mask(intrinsic_mask)
             + mix(extrinsic).matmul(codes) * mask(extrinsic_mask);
 

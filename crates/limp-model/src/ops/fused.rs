@@ -10,13 +10,14 @@ use dfdx::prelude::*;
 use rayon::prelude::*;
 
 use super::{Activation, BatchStatistics, Matrix, Vector};
+use crate::memory::{HostBuffer, tensor_from_host};
 
 /// Rows per parallel work item; fixed so that the summation order never depends on threads.
 const ROW_CHUNK: usize = 256;
 
-/// Copies a contiguous CPU tensor's data to a new host vector.
-pub(crate) fn host_copy<S: Shape, T>(tensor: &Tensor<S, f32, Cpu, T>) -> Vec<f32> {
-    let mut out = vec![0.0; tensor.shape().num_elements()];
+/// Copies a contiguous CPU tensor's data to a (pooled) host buffer.
+pub(crate) fn host_copy<S: Shape, T>(tensor: &Tensor<S, f32, Cpu, T>) -> HostBuffer {
+    let mut out = HostBuffer::new(tensor.shape().num_elements());
     tensor.copy_into(&mut out);
     out
 }
@@ -64,10 +65,10 @@ pub fn bias_activation<T: Tape<f32, Cpu>>(
         assert_eq!(bias.shape().0, columns, "bias width must match the columns");
     }
     let input = host_copy(&x);
-    let bias_values = if has_bias { host_copy(bias) } else { vec![0.0; columns] };
+    let bias_values = if has_bias { bias.as_vec() } else { vec![0.0; columns] };
 
     // === Forward: one pass over the rows.
-    let mut output = vec![0.0f32; rows * columns];
+    let mut output = HostBuffer::new(rows * columns);
     output.par_chunks_mut(ROW_CHUNK * columns).zip(input.par_chunks(ROW_CHUNK * columns)).for_each(
         |(output_chunk, input_chunk)| {
             for (output_row, input_row) in
@@ -81,7 +82,7 @@ pub fn bias_activation<T: Tape<f32, Cpu>>(
             }
         },
     );
-    let y = x.device().tensor_from_vec(output, (rows, columns));
+    let y = tensor_from_host(x.device(), &output, (rows, columns));
 
     // === Backward: g_pre = g_y · act'(x + b); x̄ += g_pre; b̄ += Σ_rows g_pre.
     let (x_ghost, y_ghost, bias_ghost) = (x.ghost(), y.ghost(), bias.ghost());
@@ -137,8 +138,8 @@ pub fn batch_norm_train<T: Tape<f32, Cpu>>(
     assert_eq!(scale.shape().0, columns, "scale width must match the columns");
     assert_eq!(shift.shape().0, columns, "shift width must match the columns");
     let input = host_copy(&x);
-    let scale_values = host_copy(scale);
-    let shift_values = host_copy(shift);
+    let scale_values = scale.as_vec();
+    let shift_values = shift.as_vec();
 
     // === Batch statistics: mean, then the variance around it (two passes for accuracy).
     let sums = chunked_column_sums(rows, columns, columns, |row, accumulator| {
@@ -160,7 +161,7 @@ pub fn batch_norm_train<T: Tape<f32, Cpu>>(
         variance.iter().map(|variance| 1.0 / (variance + epsilon).sqrt()).collect();
 
     // === Normalize, scale, shift, activate.
-    let mut output = vec![0.0f32; rows * columns];
+    let mut output = HostBuffer::new(rows * columns);
     output.par_chunks_mut(ROW_CHUNK * columns).zip(input.par_chunks(ROW_CHUNK * columns)).for_each(
         |(output_chunk, input_chunk)| {
             for (output_row, input_row) in
@@ -174,7 +175,7 @@ pub fn batch_norm_train<T: Tape<f32, Cpu>>(
             }
         },
     );
-    let y = x.device().tensor_from_vec(output, (rows, columns));
+    let y = tensor_from_host(x.device(), &output, (rows, columns));
     let statistics = BatchStatistics { mean: mean.clone(), variance };
 
     // === Backward: with x̂ = (x − μ)/σ and g = g_y · act'(γ x̂ + β):
@@ -252,7 +253,7 @@ pub fn max_pool_points<T: Tape<f32, Cpu>>(
     let input = host_copy(&x);
 
     // === Forward: per shape, a running maximum over its points.
-    let mut output = vec![0.0f32; batch * channels];
+    let mut output = HostBuffer::new(batch * channels);
     let mut winners = vec![0u32; batch * channels];
     output.par_chunks_mut(channels).zip(winners.par_chunks_mut(channels)).enumerate().for_each(
         |(shape, (maximum, winner))| {
@@ -268,7 +269,7 @@ pub fn max_pool_points<T: Tape<f32, Cpu>>(
             }
         },
     );
-    let y = x.device().tensor_from_vec(output, (batch, channels));
+    let y = tensor_from_host(x.device(), &output, (batch, channels));
 
     // === Backward: each output's gradient goes to its winning point.
     let (x_ghost, y_ghost) = (x.ghost(), y.ghost());

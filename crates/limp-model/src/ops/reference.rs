@@ -3,6 +3,7 @@
 use dfdx::prelude::*;
 
 use super::{Activation, BatchStatistics, Matrix, Vector};
+use crate::memory::tensor_from_host;
 
 /// Applies an activation with dfdx ops.
 pub fn activate<D: Device<f32>, T: Tape<f32, D>>(
@@ -71,7 +72,7 @@ pub fn batch_norm_eval<D: Device<f32>, T: Tape<f32, D>>(
         .iter()
         .map(|variance| 1.0 / (variance + epsilon).sqrt())
         .collect();
-    let inverse = x.device().tensor_from_vec(inverse, (shape.1,));
+    let inverse = tensor_from_host(x.device(), &inverse, (shape.1,));
     let gain = scale.retaped::<T>() * inverse;
     let centered = x - running_mean.clone().broadcast_like::<_, Axis<0>>(&shape);
     let pre = centered * gain.broadcast_like::<_, Axis<0>>(&shape)
