@@ -21,6 +21,7 @@ const ALLOWED_INTERNAL: &[(&str, &[&str])] = &[
     ("heat-geodesics", &["mesh-calculus"]),
     ("limp-decimate", &["limp-mesh"]),
     ("limp-losses", &["mesh-calculus", "heat-geodesics"]),
+    ("limp-data", &["limp-mesh", "limp-decimate", "heat-geodesics"]),
 ];
 
 /// Returns one line per violated invariant; empty when everything holds.

@@ -19,4 +19,11 @@
 #![deny(missing_docs)]
 
 pub mod align;
+pub mod config;
 pub mod schedule;
+pub mod trainer;
+
+pub use config::TrainConfig;
+pub use trainer::{
+    Silent, StepLog, TrainError, TrainObserver, TrainOutcome, Trainer, TrainingSet, TrainingShape,
+};

@@ -1,0 +1,368 @@
+//! The training configuration (`train.toml`): model, optimizer, batch composition, schedule,
+//! geodesic options, checkpointing.
+//!
+//! Every section has defaults, so an empty file is a valid config (the `small` model on the
+//! released schedule at 1 % of its length). Unknown keys are errors, reported with the file.
+
+use crate::schedule::{Schedule, ScheduleError};
+use limp_model::{ModelConfig, Preset};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Which network to train.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSection {
+    /// A preset of DESIGN.md §6 (`faust`, `coma`, `small`); ignored when `custom` is given.
+    #[serde(default = "default_preset")]
+    pub preset: String,
+    /// Fully custom sizes (the TOML of [`ModelConfig`]); its `num_points` must match the data.
+    #[serde(default)]
+    pub custom: Option<ModelConfig>,
+}
+
+fn default_preset() -> String {
+    "small".into()
+}
+
+impl Default for ModelSection {
+    fn default() -> Self {
+        Self { preset: default_preset(), custom: None }
+    }
+}
+
+/// Adam hyperparameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OptimizerSection {
+    /// Step size (paper: 1e-4; released code: 2e-5).
+    pub learning_rate: f64,
+    /// Decay of Adam's first moment.
+    pub beta1: f64,
+    /// Decay of Adam's second moment.
+    pub beta2: f64,
+    /// Adam's ε.
+    pub epsilon: f64,
+}
+
+impl Default for OptimizerSection {
+    fn default() -> Self {
+        Self { learning_rate: 1e-4, beta1: 0.9, beta2: 0.999, epsilon: 1e-8 }
+    }
+}
+
+/// What one step decodes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BatchSection {
+    /// Training shapes encoded and reconstructed per step (capped at the training set size).
+    pub shapes: usize,
+    /// Interpolations `(1−α)z_i + αz_j` between random pairs of the batch, per step.
+    pub interpolation_pairs: usize,
+    /// Isometric pairs (same style, different pose) for disent-int, per step.
+    pub isometric_pairs: usize,
+    /// Non-isometric pairs (different style) for disent-ext, per step.
+    pub non_isometric_pairs: usize,
+}
+
+impl Default for BatchSection {
+    fn default() -> Self {
+        Self { shapes: 8, interpolation_pairs: 4, isometric_pairs: 2, non_isometric_pairs: 2 }
+    }
+}
+
+/// How geodesic distances of decoded shapes are computed in the loss.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GeodesicSection {
+    /// Source rows per decoded shape and step: 0 means all pairs (the paper), k > 0 an
+    /// unbiased estimate from k random rows.
+    pub sources: usize,
+    /// Heat time step `t = t_coef · h²` (h = mean edge length of the decoded shape).
+    pub t_coef: f64,
+    /// Intrinsic Delaunay flips before building the operators (robust mode).
+    pub robust: bool,
+}
+
+impl Default for GeodesicSection {
+    fn default() -> Self {
+        Self { sources: 0, t_coef: 1.0, robust: true }
+    }
+}
+
+/// The loss schedule: the released preset scaled by `length`, or explicit phases.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduleSection {
+    /// Multiplies every phase length of the released preset (1 = 50 000 steps).
+    #[serde(default = "default_length")]
+    pub length: f64,
+    /// Explicit phases; when given, `length` is ignored.
+    #[serde(default)]
+    pub custom: Option<Schedule>,
+}
+
+fn default_length() -> f64 {
+    0.01
+}
+
+impl Default for ScheduleSection {
+    fn default() -> Self {
+        Self { length: default_length(), custom: None }
+    }
+}
+
+impl ScheduleSection {
+    /// The schedule this section describes.
+    pub fn schedule(&self) -> Schedule {
+        self.custom.clone().unwrap_or_else(|| Schedule::released(self.length))
+    }
+}
+
+/// The whole training configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Seed of every random draw (weights, batches, α, rotations, sampled rows).
+    #[serde(default)]
+    pub seed: u64,
+    /// The network.
+    #[serde(default)]
+    pub model: ModelSection,
+    /// Adam.
+    #[serde(default)]
+    pub optimizer: OptimizerSection,
+    /// Batch composition.
+    #[serde(default)]
+    pub batch: BatchSection,
+    /// Loss schedule.
+    #[serde(default)]
+    pub schedule: ScheduleSection,
+    /// Geodesics in the loss.
+    #[serde(default)]
+    pub geodesic: GeodesicSection,
+    /// Rotate each encoder input by a random angle about the up axis (the losses compare
+    /// distance matrices, which do not see the rotation).
+    #[serde(default = "default_true")]
+    pub augment_rotation: bool,
+    /// The up axis of the data: 0 = x, 1 = y (FAUST, the procedural family), 2 = z.
+    #[serde(default = "default_up_axis")]
+    pub up_axis: usize,
+    /// Write a checkpoint every this many steps (and always at the end).
+    #[serde(default = "default_checkpoint_every")]
+    pub checkpoint_every: usize,
+    /// Stop when this many consecutive steps had to skip a term or failed.
+    #[serde(default = "default_max_consecutive_skips")]
+    pub max_consecutive_skips: usize,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+fn default_up_axis() -> usize {
+    1
+}
+
+fn default_checkpoint_every() -> usize {
+    100
+}
+
+fn default_max_consecutive_skips() -> usize {
+    20
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        toml::from_str("").expect("every field has a default")
+    }
+}
+
+/// Why a configuration cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read config {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The TOML is malformed or has unknown keys.
+    #[error("config {path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message (with line and column).
+        message: String,
+    },
+    /// A value is outside its domain.
+    #[error("config {path}: `{key}` {reason}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The key.
+        key: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The schedule is not usable.
+    #[error("config {path}: schedule: {source}")]
+    Schedule {
+        /// The file.
+        path: PathBuf,
+        /// The schedule's error.
+        source: ScheduleError,
+    },
+    /// The model section is not usable.
+    #[error("config {path}: model: {message}")]
+    Model {
+        /// The file.
+        path: PathBuf,
+        /// The model crate's message.
+        message: String,
+    },
+}
+
+impl TrainConfig {
+    /// Reads and validates a `train.toml`.
+    pub fn read(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ConfigError::Read { path: path.to_path_buf(), source })?;
+        Self::from_toml(&text, path)
+    }
+
+    /// Parses and validates TOML text; `path` names it in errors.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        let config: TrainConfig = toml::from_str(text)
+            .map_err(|e| ConfigError::Parse { path: path.to_path_buf(), message: e.to_string() })?;
+        config.validate(path)?;
+        Ok(config)
+    }
+
+    /// The TOML text of this config.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a TrainConfig always serializes")
+    }
+
+    /// Checks every value; `path` names the config in errors.
+    pub fn validate(&self, path: &Path) -> Result<(), ConfigError> {
+        let invalid = |key, reason: &str| ConfigError::Invalid {
+            path: path.to_path_buf(),
+            key,
+            reason: reason.to_string(),
+        };
+        let o = &self.optimizer;
+        if !(o.learning_rate.is_finite() && o.learning_rate > 0.0) {
+            return Err(invalid("optimizer.learning_rate", "must be a finite number > 0"));
+        }
+        for (key, beta) in [("optimizer.beta1", o.beta1), ("optimizer.beta2", o.beta2)] {
+            if !(0.0..1.0).contains(&beta) {
+                return Err(invalid(key, "must lie in [0, 1)"));
+            }
+        }
+        if !(o.epsilon.is_finite() && o.epsilon > 0.0) {
+            return Err(invalid("optimizer.epsilon", "must be a finite number > 0"));
+        }
+        if self.batch.shapes < 2 {
+            return Err(invalid(
+                "batch.shapes",
+                "must be at least 2 (pairs are drawn from the batch)",
+            ));
+        }
+        if !(self.geodesic.t_coef.is_finite() && self.geodesic.t_coef > 0.0) {
+            return Err(invalid("geodesic.t_coef", "must be a finite number > 0"));
+        }
+        if !(self.schedule.length.is_finite() && self.schedule.length > 0.0) {
+            return Err(invalid("schedule.length", "must be a finite number > 0"));
+        }
+        if self.up_axis > 2 {
+            return Err(invalid("up_axis", "must be 0 (x), 1 (y) or 2 (z)"));
+        }
+        if self.checkpoint_every == 0 {
+            return Err(invalid("checkpoint_every", "must be at least 1"));
+        }
+        self.schedule
+            .schedule()
+            .validate()
+            .map_err(|source| ConfigError::Schedule { path: path.to_path_buf(), source })?;
+        match &self.model.custom {
+            Some(custom) => custom.validate().map_err(|e| ConfigError::Model {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })?,
+            None => {
+                Preset::from_name(&self.model.preset).map_err(|e| ConfigError::Model {
+                    path: path.to_path_buf(),
+                    message: e.to_string(),
+                })?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The network's config for shapes of `num_points` vertices.
+    pub fn model_config(&self, num_points: usize) -> Result<ModelConfig, String> {
+        match &self.model.custom {
+            Some(custom) if custom.num_points != num_points => Err(format!(
+                "the custom model has num_points = {} but the data has {num_points} vertices",
+                custom.num_points
+            )),
+            Some(custom) => Ok(custom.clone()),
+            None => Preset::from_name(&self.model.preset)
+                .map(|preset| ModelConfig::preset(preset, num_points))
+                .map_err(|e| e.to_string()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<TrainConfig, ConfigError> {
+        TrainConfig::from_toml(text, Path::new("train.toml"))
+    }
+
+    #[test]
+    fn empty_file_is_the_default_config() {
+        let c = parse("").unwrap();
+        assert_eq!(c, TrainConfig::default());
+        assert_eq!(c.model.preset, "small");
+        assert_eq!(c.schedule.schedule().total_steps(), 500);
+    }
+
+    #[test]
+    fn round_trips_through_toml() {
+        let mut c = TrainConfig::default();
+        c.seed = 42;
+        c.geodesic.sources = 64;
+        c.schedule.custom = Some(Schedule::released(0.002));
+        let back = parse(&c.to_toml()).unwrap();
+        assert_eq!(back, c);
+    }
+
+    #[test]
+    fn errors_name_the_file_and_key() {
+        let e = parse("[optimizer]\nlearning_rate = -1.0\n").unwrap_err().to_string();
+        assert!(e.contains("train.toml") && e.contains("optimizer.learning_rate"), "{e}");
+        let e = parse("[batch]\nshapes = 1\n").unwrap_err().to_string();
+        assert!(e.contains("batch.shapes"), "{e}");
+        let e = parse("[model]\npreset = \"huge\"\n").unwrap_err().to_string();
+        assert!(e.contains("model") && e.contains("huge"), "{e}");
+        let e = parse("seeed = 3\n").unwrap_err().to_string();
+        assert!(e.contains("seeed"), "{e}");
+        let e = parse("up_axis = 5\n").unwrap_err().to_string();
+        assert!(e.contains("up_axis"), "{e}");
+    }
+
+    #[test]
+    fn custom_model_must_match_the_data() {
+        let mut c = TrainConfig::default();
+        c.model.custom = Some(ModelConfig::preset(Preset::Small, 100));
+        assert!(c.model_config(100).is_ok());
+        assert!(c.model_config(120).unwrap_err().contains("120"));
+    }
+}

@@ -1,0 +1,788 @@
+//! The LIMP training loop: batches, latent plans, losses, checkpoints, resume.
+//!
+//! This is based on: Cosmo et al., "LIMP", ECCV 2020, §3 (the losses) and §3.3 / supplementary
+//! §1 (the schedule, Adam, the architecture). One step:
+//!
+//! 1. draw the step's randomness from `(seed, step)` alone — batch, pairs, α, rotations, the
+//!    sampled geodesic rows — so that a resumed run repeats an uninterrupted one bit for bit
+//!    (the model's own sampling noise lives in its checkpointed RNG);
+//! 2. encode the batch (rotated about the up axis when augmenting), decode in one call the
+//!    reconstructions, the interpolations and the partial interpolations of the disentanglement
+//!    terms ([`LatentPlan`]);
+//! 3. evaluate the scheduled loss terms on the decoded shapes ([`LossEvaluator`], geodesics by
+//!    the differentiable heat method), back-propagate, Adam.
+//!
+//! A term that cannot be evaluated on a degenerate decoding is skipped for that step and
+//! counted; too many consecutive bad steps stop the run with the last good checkpoint intact.
+
+use crate::config::TrainConfig;
+use crate::schedule::{Schedule, TermWeights};
+use heat_geodesics::{HeatOptions, TimeStep};
+use limp_data::{PairKind, PairSampler};
+use limp_losses::{
+    DecodedShape, DistanceTarget, HeatGeodesicMetric, HeatGeodesicOptions, LossEvaluator,
+    LossOptions, ShapeTargets, SourceSampling, TermKind, TermRequest,
+};
+use limp_model::{
+    AdamConfig, BoxError, DecodedCode, DecodedShapes, DfdxVae, ExternalLossValue, LatentPlan, Mode,
+    ShapeCodec, TrainingOptions,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// One training shape: its labels, its positions and its precomputed geodesic matrix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainingShape {
+    /// The shape's name (its file stem).
+    pub name: String,
+    /// Style label: equal labels mean (near-)isometric shapes.
+    pub style: String,
+    /// Pose label.
+    pub pose: String,
+    /// Vertex positions, `n` entries, in correspondence across shapes.
+    pub positions: Vec<[f64; 3]>,
+    /// `D_g(X)`, `n × n` row-major.
+    pub geodesic: Vec<f32>,
+}
+
+/// The shapes a run trains on, with the connectivity they share.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainingSet {
+    /// Faces shared by every shape (and by every decoding).
+    pub faces: Vec<[u32; 3]>,
+    /// The shapes.
+    pub shapes: Vec<TrainingShape>,
+}
+
+impl TrainingSet {
+    /// Number of vertices per shape.
+    pub fn num_vertices(&self) -> usize {
+        self.shapes.first().map_or(0, |s| s.positions.len())
+    }
+
+    /// Checks sizes and finiteness, naming the offending shape.
+    pub fn validate(&self) -> Result<(), TrainError> {
+        let bad = |shape: &TrainingShape, reason: String| TrainError::Data {
+            message: format!("shape `{}`: {reason}", shape.name),
+        };
+        if self.shapes.len() < 2 {
+            return Err(TrainError::Data {
+                message: format!("training needs at least 2 shapes, found {}", self.shapes.len()),
+            });
+        }
+        let n = self.num_vertices();
+        for shape in &self.shapes {
+            if shape.positions.len() != n {
+                return Err(bad(
+                    shape,
+                    format!("{} vertices, expected {n}", shape.positions.len()),
+                ));
+            }
+            if shape.geodesic.len() != n * n {
+                return Err(bad(
+                    shape,
+                    format!(
+                        "geodesic matrix has {} entries, expected {}",
+                        shape.geodesic.len(),
+                        n * n
+                    ),
+                ));
+            }
+            if let Some(v) = shape.positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+                return Err(bad(shape, format!("vertex {v} has a non-finite coordinate")));
+            }
+            if let Some(k) = shape.geodesic.iter().position(|d| !d.is_finite()) {
+                return Err(bad(
+                    shape,
+                    format!("geodesic entry ({}, {}) is not finite", k / n, k % n),
+                ));
+            }
+        }
+        if let Some(f) = self.faces.iter().position(|f| f.iter().any(|&v| v as usize >= n)) {
+            return Err(TrainError::Data { message: format!("face {f} indexes a vertex ≥ {n}") });
+        }
+        Ok(())
+    }
+
+    fn targets(&self, index: usize) -> Result<ShapeTargets<'_>, BoxError> {
+        let shape = &self.shapes[index];
+        Ok(ShapeTargets {
+            euclidean: DistanceTarget::euclidean(&shape.positions),
+            geodesic: DistanceTarget::dense_f32(&shape.geodesic, shape.positions.len())?,
+        })
+    }
+}
+
+/// Why training stopped with an error. The run directory keeps the last good checkpoint.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TrainError {
+    /// The data cannot be trained on.
+    #[error("data: {message}")]
+    Data {
+        /// What is wrong, naming the shape.
+        message: String,
+    },
+    /// The config does not fit the data or the run directory.
+    #[error("config: {message}")]
+    Config {
+        /// What is wrong.
+        message: String,
+    },
+    /// Reading or writing the run directory failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The model failed (construction or checkpoint).
+    #[error("model: {message}")]
+    Model {
+        /// The model crate's message.
+        message: String,
+    },
+    /// Too many consecutive steps had to skip a term or failed.
+    #[error(
+        "stopped at step {step}: {count} consecutive steps skipped a loss term or failed \
+         (last: {last}); the last good checkpoint is in {checkpoint}"
+    )]
+    TooManySkips {
+        /// The step at which training stopped.
+        step: u64,
+        /// The number of consecutive bad steps.
+        count: usize,
+        /// The last reason.
+        last: String,
+        /// The checkpoint left intact.
+        checkpoint: PathBuf,
+    },
+}
+
+/// The value of one loss term in one step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TermLog {
+    /// The term's name.
+    pub name: String,
+    /// Its unweighted value (mean over the decoded shapes that evaluated it).
+    pub value: f64,
+    /// Its weight in the total.
+    pub weight: f64,
+    /// Decoded shapes that evaluated it.
+    pub evaluated: usize,
+    /// Decoded shapes that had to skip it.
+    pub skipped: usize,
+}
+
+/// One line of `metrics.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepLog {
+    /// Steps done after this one (1 for the first step).
+    pub step: u64,
+    /// Index of the schedule phase.
+    pub phase: usize,
+    /// Name of the schedule phase.
+    pub phase_name: String,
+    /// Total loss, `Σ weight · term + kl_weight · KL`.
+    pub total: f64,
+    /// The KL term (unweighted).
+    pub kl: f64,
+    /// The terms that were on.
+    pub terms: Vec<TermLog>,
+    /// Decoded shapes in this step.
+    pub decoded: usize,
+    /// Wall time of the step, seconds.
+    pub seconds: f64,
+    /// Of which in the loss terms (geodesics included), seconds.
+    pub loss_seconds: f64,
+    /// Of which in the network (encode, decode, backward, Adam), seconds.
+    pub network_seconds: f64,
+    /// Why a term was skipped or the step failed, when it was.
+    pub problem: Option<String>,
+}
+
+/// Receives progress while training (the CLI draws a progress bar from it).
+pub trait TrainObserver {
+    /// Training starts at `start_step` (non-zero when resuming) of `total_steps`.
+    fn started(&mut self, _start_step: u64, _total_steps: u64) {}
+    /// A step finished.
+    fn step(&mut self, _log: &StepLog) {}
+    /// A notice (a term switched off, a checkpoint written, …).
+    fn message(&mut self, _text: &str) {}
+}
+
+/// An observer that ignores everything.
+#[derive(Debug, Default)]
+pub struct Silent;
+
+impl TrainObserver for Silent {}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrainOutcome {
+    /// Every scheduled step ran.
+    Finished {
+        /// Steps done.
+        steps: u64,
+    },
+    /// The stop flag was raised (Ctrl-C); a checkpoint was written.
+    Interrupted {
+        /// Steps done.
+        steps: u64,
+    },
+}
+
+/// The files of a run directory.
+#[derive(Debug, Clone)]
+pub struct RunPaths {
+    /// The directory.
+    pub dir: PathBuf,
+}
+
+impl RunPaths {
+    /// The checkpoint (weights, model config, optimizer state, step, RNG state).
+    pub fn checkpoint(&self) -> PathBuf {
+        self.dir.join("checkpoint.safetensors")
+    }
+    /// The training config of the run.
+    pub fn config(&self) -> PathBuf {
+        self.dir.join("train.toml")
+    }
+    /// One JSON object per step.
+    pub fn metrics(&self) -> PathBuf {
+        self.dir.join("metrics.jsonl")
+    }
+}
+
+/// Mixes a step number into the run seed (SplitMix64 finalizer): independent streams per step.
+pub fn step_seed(seed: u64, step: u64, stream: u64) -> u64 {
+    let mut z = seed
+        ^ step.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// What one decoded shape of a step is for.
+#[derive(Debug, Clone, Copy)]
+enum Request {
+    Reconstruction { shape: usize },
+    Interpolation { first: usize, second: usize, alpha: f64 },
+    DisentIntrinsic { shape: usize },
+    DisentExtrinsic { shape: usize },
+}
+
+/// A step's batch: the shapes encoded, the codes decoded, and what each decoding is for.
+#[derive(Debug)]
+struct StepBatch {
+    shapes: Vec<usize>,
+    plan: LatentPlan,
+    requests: Vec<Request>,
+}
+
+/// Trains a LIMP model.
+#[derive(Debug)]
+pub struct Trainer {
+    config: TrainConfig,
+    schedule: Schedule,
+    data: TrainingSet,
+    paths: RunPaths,
+    model: DfdxVae,
+    evaluator: LossEvaluator,
+    has_isometric_pairs: bool,
+    has_non_isometric_pairs: bool,
+}
+
+impl Trainer {
+    /// Prepares a run in `dir`: a new one, or (`resume`) the continuation of the run there.
+    ///
+    /// Every check that can fail happens here, before any training step: the data, the config
+    /// against the data, and on resume the config against the run's own.
+    pub fn new(
+        config: TrainConfig,
+        data: TrainingSet,
+        dir: &Path,
+        resume: bool,
+    ) -> Result<Self, TrainError> {
+        data.validate()?;
+        let paths = RunPaths { dir: dir.to_path_buf() };
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| TrainError::Io { path, source }
+        };
+        let n = data.num_vertices();
+        let model_config =
+            config.model_config(n).map_err(|message| TrainError::Config { message })?;
+        let model = if resume {
+            let saved = fs::read_to_string(paths.config()).map_err(io(&paths.config()))?;
+            let saved = TrainConfig::from_toml(&saved, &paths.config())
+                .map_err(|e| TrainError::Config { message: e.to_string() })?;
+            if saved != config {
+                return Err(TrainError::Config {
+                    message: format!(
+                        "--resume needs the run's own config, but {} differs from the one given",
+                        paths.config().display()
+                    ),
+                });
+            }
+            let model = DfdxVae::from_checkpoint(&paths.checkpoint())
+                .map_err(|e| TrainError::Model { message: e.to_string() })?;
+            if model.config() != &model_config {
+                return Err(TrainError::Config {
+                    message: format!(
+                        "the checkpoint's model ({}) does not match the config: {}",
+                        paths.checkpoint().display(),
+                        model.config().differences(&model_config).join("; ")
+                    ),
+                });
+            }
+            model
+        } else {
+            if paths.checkpoint().exists() {
+                return Err(TrainError::Config {
+                    message: format!(
+                        "{} already holds a run; pass --resume to continue it or choose another directory",
+                        dir.display()
+                    ),
+                });
+            }
+            fs::create_dir_all(dir).map_err(io(dir))?;
+            let o = config.optimizer;
+            let options = TrainingOptions {
+                adam: AdamConfig {
+                    learning_rate: o.learning_rate,
+                    beta1: o.beta1,
+                    beta2: o.beta2,
+                    epsilon: o.epsilon,
+                },
+                seed: config.seed,
+            };
+            let model = DfdxVae::new(model_config, options)
+                .map_err(|e| TrainError::Model { message: e.to_string() })?;
+            write_atomic(&paths.config(), config.to_toml().as_bytes())?;
+            model
+        };
+
+        let geodesic = HeatGeodesicMetric::new(
+            n,
+            &data.faces,
+            HeatGeodesicOptions {
+                heat: HeatOptions {
+                    time_step: TimeStep::Coefficient(config.geodesic.t_coef),
+                    robust: config.geodesic.robust,
+                    ..HeatOptions::default()
+                },
+                sources: match config.geodesic.sources {
+                    0 => SourceSampling::All,
+                    count => SourceSampling::Random { count },
+                },
+                symmetrize: true,
+            },
+        )
+        .map_err(|e| TrainError::Data { message: format!("the shared faces: {e}") })?;
+        let evaluator = LossEvaluator::new(Box::new(geodesic), LossOptions::default())
+            .map_err(|e| TrainError::Config { message: e.to_string() })?;
+
+        let mut probe = pair_sampler(&data, 0);
+        let has_isometric_pairs = probe.sample(PairKind::Isometric).is_ok();
+        let has_non_isometric_pairs = probe.sample(PairKind::NonIsometric).is_ok();
+        let schedule = config.schedule.schedule();
+        Ok(Self {
+            config,
+            schedule,
+            data,
+            paths,
+            model,
+            evaluator,
+            has_isometric_pairs,
+            has_non_isometric_pairs,
+        })
+    }
+
+    /// The model being trained.
+    pub fn model(&self) -> &DfdxVae {
+        &self.model
+    }
+
+    /// The run directory's files.
+    pub fn paths(&self) -> &RunPaths {
+        &self.paths
+    }
+
+    /// The schedule in use.
+    pub fn schedule(&self) -> &Schedule {
+        &self.schedule
+    }
+
+    /// Runs the remaining steps of the schedule (or up to `max_steps` in total, when given).
+    /// Raising `stop` makes the loop write a checkpoint and return
+    /// [`TrainOutcome::Interrupted`] after the current step.
+    pub fn run(
+        &mut self,
+        max_steps: Option<u64>,
+        stop: &AtomicBool,
+        observer: &mut dyn TrainObserver,
+    ) -> Result<TrainOutcome, TrainError> {
+        let total = max_steps.map_or(self.schedule.total_steps() as u64, |m| {
+            m.min(self.schedule.total_steps() as u64)
+        });
+        let start = self.model.step();
+        observer.started(start, total);
+        self.truncate_metrics(start)?;
+        if !self.has_isometric_pairs
+            && self.schedule.phases.iter().any(|p| p.weights.disent_int > 0.0)
+        {
+            observer.message("disent-int is off: the training shapes have no isometric pair (same style, other pose)");
+        }
+        if !self.has_non_isometric_pairs
+            && self.schedule.phases.iter().any(|p| p.weights.disent_ext > 0.0)
+        {
+            observer.message(
+                "disent-ext is off: the training shapes have no non-isometric pair (other style)",
+            );
+        }
+        self.model.set_mode(Mode::Train);
+        let mut consecutive_bad = 0usize;
+        let mut attempt = 0u64;
+        let mut dirty_since_checkpoint = false;
+        while self.model.step() < total {
+            if stop.load(Ordering::SeqCst) {
+                self.checkpoint()?;
+                observer.message(&format!(
+                    "interrupted: checkpoint written at step {}",
+                    self.model.step()
+                ));
+                return Ok(TrainOutcome::Interrupted { steps: self.model.step() });
+            }
+            let (log, advanced) = self.step_once(attempt);
+            match &log.problem {
+                Some(problem) => {
+                    consecutive_bad += 1;
+                    if consecutive_bad >= self.config.max_consecutive_skips {
+                        return Err(TrainError::TooManySkips {
+                            step: self.model.step(),
+                            count: consecutive_bad,
+                            last: problem.clone(),
+                            checkpoint: self.paths.checkpoint(),
+                        });
+                    }
+                }
+                None => consecutive_bad = 0,
+            }
+            observer.step(&log);
+            if !advanced {
+                // A failed step leaves the weights and the step counter unchanged; its retry
+                // draws fresh randomness from the attempt number.
+                attempt += 1;
+                continue;
+            }
+            attempt = 0;
+            self.append_metrics(&log)?;
+            dirty_since_checkpoint = true;
+            let step = self.model.step();
+            // Checkpoints are written only after clean steps, so the one on disk is always good.
+            if log.problem.is_none()
+                && (step % self.config.checkpoint_every as u64 == 0 || step == total)
+            {
+                self.checkpoint()?;
+                dirty_since_checkpoint = false;
+            }
+        }
+        if dirty_since_checkpoint {
+            self.checkpoint()?;
+        }
+        Ok(TrainOutcome::Finished { steps: self.model.step() })
+    }
+
+    /// Writes the checkpoint atomically (the model crate writes a temporary file and renames).
+    pub fn checkpoint(&self) -> Result<(), TrainError> {
+        self.model
+            .save_checkpoint(&self.paths.checkpoint())
+            .map_err(|e| TrainError::Model { message: e.to_string() })
+    }
+
+    fn effective_weights(&self, step: u64) -> (usize, String, TermWeights) {
+        let (index, phase) = self.schedule.phase_at(step as usize).unwrap_or_else(|| {
+            let last = self.schedule.phases.len() - 1;
+            (last, &self.schedule.phases[last])
+        });
+        let mut w = phase.weights.scaled(self.schedule.interp_scale, self.schedule.disent_scale);
+        if !self.has_isometric_pairs {
+            w.disent_int = 0.0;
+        }
+        if !self.has_non_isometric_pairs {
+            w.disent_ext = 0.0;
+        }
+        (index, phase.name.clone(), w)
+    }
+
+    /// Draws the batch of step `step` from `(seed, step, attempt)` alone.
+    fn draw_batch(&self, step: u64, attempt: u64, weights: &TermWeights) -> StepBatch {
+        let mut rng = ChaCha8Rng::seed_from_u64(step_seed(self.config.seed, step, attempt));
+        let count = self.data.shapes.len();
+        let base = self.config.batch.shapes.min(count);
+        // Partial Fisher–Yates: `base` distinct shapes.
+        let mut order: Vec<usize> = (0..count).collect();
+        for k in 0..base {
+            let pick = rng.gen_range(k..count);
+            order.swap(k, pick);
+        }
+        let mut shapes: Vec<usize> = order[..base].to_vec();
+        let mut pair_codes: Vec<(DecodedCode, Request)> = Vec::new();
+
+        if weights.interp_geodesic > 0.0 || weights.interp_local_euclidean > 0.0 {
+            for _ in 0..self.config.batch.interpolation_pairs {
+                let a = rng.gen_range(0..base);
+                let b = (a + rng.gen_range(1..base)) % base;
+                let alpha: f64 = rng.r#gen();
+                pair_codes.push((
+                    DecodedCode::interpolation(a, b, alpha as f32),
+                    Request::Interpolation {
+                        first: shapes[a],
+                        second: shapes[b],
+                        alpha: f64::from(alpha as f32),
+                    },
+                ));
+            }
+        }
+        let mut sampler = pair_sampler(&self.data, rng.r#gen());
+        let mut partial =
+            |kind: PairKind, count: usize, shapes: &mut Vec<usize>, rng: &mut ChaCha8Rng| {
+                for _ in 0..count {
+                    let Ok((i, j)) = sampler.sample(kind) else { break };
+                    let (a, b) = (shapes.len(), shapes.len() + 1);
+                    shapes.extend([i, j]);
+                    let alpha = f64::from(rng.r#gen::<f64>() as f32);
+                    pair_codes.push(match kind {
+                        PairKind::Isometric => (
+                            DecodedCode::intrinsic_interpolation(a, b, alpha as f32),
+                            Request::DisentIntrinsic { shape: i },
+                        ),
+                        _ => (
+                            DecodedCode::extrinsic_interpolation(a, b, alpha as f32),
+                            Request::DisentExtrinsic { shape: i },
+                        ),
+                    });
+                }
+            };
+        if weights.disent_int > 0.0 {
+            partial(PairKind::Isometric, self.config.batch.isometric_pairs, &mut shapes, &mut rng);
+        }
+        if weights.disent_ext > 0.0 {
+            partial(
+                PairKind::NonIsometric,
+                self.config.batch.non_isometric_pairs,
+                &mut shapes,
+                &mut rng,
+            );
+        }
+
+        let mut decoded: Vec<DecodedCode> = Vec::new();
+        let mut requests = Vec::new();
+        for (item, &shape) in shapes.iter().enumerate() {
+            decoded.push(DecodedCode::reconstruction(item));
+            requests.push(Request::Reconstruction { shape });
+        }
+        for (code, request) in pair_codes {
+            decoded.push(code);
+            requests.push(request);
+        }
+        StepBatch { shapes, plan: LatentPlan { decoded, kl_weight: weights.kl }, requests }
+    }
+
+    /// The encoder input of a batch, each shape rotated about the up axis when augmenting.
+    fn encoder_input(&self, batch: &StepBatch, seed: u64) -> Vec<[f32; 3]> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let up = self.config.up_axis;
+        let (a, b) = ((up + 1) % 3, (up + 2) % 3);
+        let mut out = Vec::with_capacity(batch.shapes.len() * self.data.num_vertices());
+        for &shape in &batch.shapes {
+            let angle: f64 = if self.config.augment_rotation {
+                rng.gen_range(0.0..std::f64::consts::TAU)
+            } else {
+                0.0
+            };
+            let (s, c) = angle.sin_cos();
+            for p in &self.data.shapes[shape].positions {
+                let mut q = *p;
+                q[a] = c * p[a] - s * p[b];
+                q[b] = s * p[a] + c * p[b];
+                out.push([q[0] as f32, q[1] as f32, q[2] as f32]);
+            }
+        }
+        out
+    }
+
+    /// One step; also says whether it advanced (a failed step does not).
+    fn step_once(&mut self, attempt: u64) -> (StepLog, bool) {
+        let started = Instant::now();
+        let step = self.model.step();
+        let (phase, phase_name, weights) = self.effective_weights(step);
+        self.evaluator
+            .set_weights(limp_losses::TermWeights {
+                reconstruction: weights.recon,
+                interpolation_geodesic: weights.interp_geodesic,
+                interpolation_local_euclidean: weights.interp_local_euclidean,
+                disent_intrinsic: weights.disent_int,
+                disent_extrinsic: weights.disent_ext,
+            })
+            .expect("schedule weights are validated finite and non-negative");
+        let batch = self.draw_batch(step, attempt, &weights);
+        let input = self.encoder_input(&batch, step_seed(self.config.seed, step, 1_000 + attempt));
+        let loss_seed = step_seed(self.config.seed, step, 2_000 + attempt);
+
+        let data = &self.data;
+        let evaluator = &self.evaluator;
+        let requests = &batch.requests;
+        let mut outcome: Option<limp_losses::BatchLoss> = None;
+        let mut loss_seconds = 0.0;
+        let mut loss = |shapes: &DecodedShapes<'_>| -> Result<ExternalLossValue, BoxError> {
+            let t = Instant::now();
+            let mut decoded = Vec::with_capacity(requests.len());
+            for (k, request) in requests.iter().enumerate() {
+                let request = match *request {
+                    Request::Reconstruction { shape } => {
+                        TermRequest::Reconstruction { target: data.targets(shape)? }
+                    }
+                    Request::Interpolation { first, second, alpha } => TermRequest::Interpolation {
+                        first: data.targets(first)?,
+                        second: data.targets(second)?,
+                        alpha,
+                    },
+                    Request::DisentIntrinsic { shape } => {
+                        TermRequest::DisentIntrinsic { target: data.targets(shape)? }
+                    }
+                    Request::DisentExtrinsic { shape } => {
+                        TermRequest::DisentExtrinsic { target: data.targets(shape)? }
+                    }
+                };
+                decoded.push(DecodedShape { positions: shapes.shape(k), request });
+            }
+            let result = evaluator.evaluate(&decoded, loss_seed);
+            let value = ExternalLossValue {
+                value: result.total,
+                positions_gradient: result.gradients.iter().flatten().copied().collect(),
+            };
+            outcome = Some(result);
+            loss_seconds += t.elapsed().as_secs_f64();
+            Ok(value)
+        };
+        let report = self.model.train_step(&input, &batch.plan, &mut loss);
+        let seconds = started.elapsed().as_secs_f64();
+        let mut log = StepLog {
+            step: self.model.step(),
+            phase,
+            phase_name,
+            total: f64::NAN,
+            kl: f64::NAN,
+            terms: Vec::new(),
+            decoded: batch.plan.decoded.len(),
+            seconds,
+            loss_seconds,
+            network_seconds: (seconds - loss_seconds).max(0.0),
+            problem: None,
+        };
+        let advanced = report.is_ok();
+        match report {
+            Ok(report) => {
+                log.total = report.total;
+                log.kl = report.kl;
+                if let Some(result) = &outcome {
+                    let w = self.evaluator.options().weights;
+                    for kind in TermKind::ALL {
+                        let summary = result.term(kind);
+                        if w.get(kind) > 0.0 {
+                            log.terms.push(TermLog {
+                                name: kind.name().to_string(),
+                                value: summary.value,
+                                weight: w.get(kind),
+                                evaluated: summary.evaluated,
+                                skipped: summary.skipped,
+                            });
+                        }
+                    }
+                    if let Some(first) = result.skipped.first() {
+                        log.problem = Some(format!(
+                            "{} term(s) skipped; first: {} on decoded shape {}: {}",
+                            result.skipped.len(),
+                            first.term.name(),
+                            first.shape,
+                            first.error
+                        ));
+                    }
+                }
+            }
+            Err(e) => log.problem = Some(format!("step failed: {e}")),
+        }
+        (log, advanced)
+    }
+
+    fn append_metrics(&self, log: &StepLog) -> Result<(), TrainError> {
+        let path = self.paths.metrics();
+        let mut file = fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .map_err(|source| TrainError::Io { path: path.clone(), source })?;
+        let line = serde_json::to_string(log).expect("a StepLog always serializes");
+        writeln!(file, "{line}").map_err(|source| TrainError::Io { path, source })
+    }
+
+    /// Drops the metrics of steps after the checkpoint (a resumed run rewrites them).
+    fn truncate_metrics(&self, keep_up_to: u64) -> Result<(), TrainError> {
+        let path = self.paths.metrics();
+        let Ok(text) = fs::read_to_string(&path) else { return Ok(()) };
+        let kept: String = text
+            .lines()
+            .filter(|line| {
+                serde_json::from_str::<StepLog>(line)
+                    .map(|log| log.step <= keep_up_to)
+                    .unwrap_or(false)
+            })
+            .map(|line| format!("{line}\n"))
+            .collect();
+        write_atomic(&path, kept.as_bytes())
+    }
+}
+
+fn pair_sampler(data: &TrainingSet, seed: u64) -> PairSampler {
+    PairSampler::new(
+        data.shapes.iter().enumerate().map(|(i, s)| (i, s.style.clone(), s.pose.clone())),
+        seed,
+    )
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename, so readers never see a
+/// partial file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
+    let tmp = path.with_extension("tmp");
+    let io = |source| TrainError::Io { path: path.to_path_buf(), source };
+    {
+        let mut file = fs::File::create(&tmp).map_err(io)?;
+        file.write_all(bytes).map_err(io)?;
+        file.sync_all().map_err(io)?;
+    }
+    fs::rename(&tmp, path).map_err(io)
+}
+
+/// Reads every line of a `metrics.jsonl`.
+pub fn read_metrics(path: &Path) -> Result<Vec<StepLog>, TrainError> {
+    let text = fs::read_to_string(path)
+        .map_err(|source| TrainError::Io { path: path.to_path_buf(), source })?;
+    text.lines()
+        .enumerate()
+        .map(|(i, line)| {
+            serde_json::from_str(line).map_err(|e| TrainError::Data {
+                message: format!("{} line {}: {e}", path.display(), i + 1),
+            })
+        })
+        .collect()
+}

@@ -1,0 +1,201 @@
+//! End-to-end training on a tiny synthetic family: every phase runs, the loss decreases, and a
+//! checkpoint + resume reproduces an uninterrupted run bit for bit.
+
+use heat_geodesics::{HeatOptions, Sources};
+use limp_train::schedule::{Phase, Schedule, TermWeights};
+use limp_train::{Silent, TrainConfig, TrainOutcome, Trainer, TrainingSet, TrainingShape, trainer};
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+/// 3 styles (anisotropic scalings: not isometric to each other) × 3 poses (twists about the
+/// up axis: close to isometric) of a 162-vertex icosphere.
+fn tiny_family() -> TrainingSet {
+    let sphere = limp_mesh::generators::icosphere(2);
+    let mut shapes = Vec::new();
+    for style in 0..3 {
+        let scale = [1.0 + 0.25 * style as f64, 1.0, 1.0 / (1.0 + 0.25 * style as f64)];
+        for pose in 0..3 {
+            let twist = 0.35 * pose as f64;
+            let positions: Vec<[f64; 3]> = sphere
+                .positions
+                .iter()
+                .map(|p| {
+                    let q = [p[0] * scale[0], p[1] * scale[1], p[2] * scale[2]];
+                    let (s, c) = (twist * q[1]).sin_cos();
+                    [c * q[0] - s * q[2], q[1], s * q[0] + c * q[2]]
+                })
+                .collect();
+            let options = HeatOptions { symmetrize: true, ..HeatOptions::default() };
+            let d = heat_geodesics::geodesic_distances(
+                &positions,
+                &sphere.faces,
+                &Sources::All,
+                &options,
+            )
+            .expect("geodesics of a smooth ellipsoid");
+            shapes.push(TrainingShape {
+                name: format!("s{style}p{pose}"),
+                style: format!("s{style}"),
+                pose: format!("p{pose}"),
+                positions,
+                geodesic: d.values.iter().map(|&v| v as f32).collect(),
+            });
+        }
+    }
+    TrainingSet { faces: sphere.faces.clone(), shapes }
+}
+
+/// Four short phases with every term, so one run crosses every phase boundary.
+fn tiny_config() -> TrainConfig {
+    let w = |g, l, i, e| TermWeights {
+        recon: 1.0,
+        kl: 1e-4,
+        interp_geodesic: g,
+        interp_local_euclidean: l,
+        disent_int: i,
+        disent_ext: e,
+    };
+    let phases = [
+        ("reconstruction", 30, w(0.0, 0.0, 0.0, 0.0)),
+        ("local-euclidean", 4, w(0.0, 10.0, 10.0, 0.0)),
+        ("geodesic", 4, w(1e-2, 1e2, 10.0, 10.0)),
+        ("refine", 4, w(1e-3, 1e2, 1.0, 1.0)),
+    ]
+    .into_iter()
+    .map(|(name, steps, weights)| Phase { name: name.into(), steps, weights })
+    .collect();
+    let mut config = TrainConfig::default();
+    config.seed = 7;
+    config.optimizer.learning_rate = 3e-3;
+    config.batch.shapes = 4;
+    config.batch.interpolation_pairs = 2;
+    config.batch.isometric_pairs = 1;
+    config.batch.non_isometric_pairs = 1;
+    config.geodesic.sources = 16;
+    config.checkpoint_every = 5;
+    config.schedule.custom = Some(Schedule { phases, interp_scale: 0.1, disent_scale: 10.0 });
+    config.validate(std::path::Path::new("test")).unwrap();
+    config
+}
+
+fn run_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("limp-train-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+#[test]
+fn trains_through_every_phase_and_resumes_bit_for_bit() {
+    let data = tiny_family();
+    let config = tiny_config();
+    let total = config.schedule.schedule().total_steps() as u64;
+    let never = AtomicBool::new(false);
+
+    // === Uninterrupted run.
+    let full_dir = run_dir("full");
+    let mut full = Trainer::new(config.clone(), data.clone(), &full_dir, false).unwrap();
+    assert_eq!(
+        full.run(None, &never, &mut Silent).unwrap(),
+        TrainOutcome::Finished { steps: total }
+    );
+    let logs = trainer::read_metrics(&full.paths().metrics()).unwrap();
+    assert_eq!(logs.len() as u64, total);
+    let phases: std::collections::BTreeSet<usize> = logs.iter().map(|l| l.phase).collect();
+    assert_eq!(phases.len(), 4, "every phase ran");
+    assert!(logs.iter().all(|l| l.total.is_finite() && l.problem.is_none()), "no skipped term");
+    // Phase 3 evaluates the geodesic terms on decoded shapes.
+    let geodesic = logs.iter().find(|l| l.phase == 2).unwrap();
+    let names: Vec<&str> = geodesic.terms.iter().map(|t| t.name.as_str()).collect();
+    assert!(
+        names.contains(&"interpolation-geodesic") && names.contains(&"disent-extrinsic"),
+        "{names:?}"
+    );
+    // The reconstruction term decreases over the reconstruction phase.
+    let recon = |l: &limp_train::StepLog| {
+        l.terms.iter().find(|t| t.name == "reconstruction").unwrap().value
+    };
+    let first = recon(&logs[0]);
+    let last = recon(&logs[29]);
+    let curve: Vec<f64> = logs[..30].iter().map(recon).collect();
+    assert!(last < 0.5 * first, "reconstruction {first} -> {last}: {curve:?}");
+
+    // === The same run, stopped halfway and resumed.
+    let split_dir = run_dir("split");
+    let mut first_half = Trainer::new(config.clone(), data.clone(), &split_dir, false).unwrap();
+    assert_eq!(
+        first_half.run(Some(23), &never, &mut Silent).unwrap(),
+        TrainOutcome::Finished { steps: 23 }
+    );
+    drop(first_half);
+    // A new run in a directory that holds one is refused.
+    assert!(Trainer::new(config.clone(), data.clone(), &split_dir, false).is_err());
+    let mut second_half = Trainer::new(config.clone(), data.clone(), &split_dir, true).unwrap();
+    assert_eq!(
+        second_half.run(None, &never, &mut Silent).unwrap(),
+        TrainOutcome::Finished { steps: total }
+    );
+
+    let resumed_logs = trainer::read_metrics(&second_half.paths().metrics()).unwrap();
+    assert_eq!(resumed_logs.len(), logs.len());
+    for (x, y) in logs.iter().zip(&resumed_logs) {
+        assert_eq!(
+            x.total.to_bits(),
+            y.total.to_bits(),
+            "step {}: {} vs {}",
+            x.step,
+            x.total,
+            y.total
+        );
+    }
+    // Same weights, running statistics, optimizer moments, step and RNG state, bit for bit.
+    let read = |path: PathBuf| {
+        let mut c = limp_model::checkpoint::read_checkpoint(&path).unwrap();
+        c.tensors.sort_by(|x, y| x.name.cmp(&y.name));
+        c
+    };
+    let (a, b) = (read(full.paths().checkpoint()), read(second_half.paths().checkpoint()));
+    assert_eq!(a.step, total);
+    assert_eq!(a.step, b.step);
+    assert_eq!(a.rng, b.rng);
+    assert_eq!(a.adam, b.adam);
+    assert_eq!(a.tensors.len(), b.tensors.len());
+    for (x, y) in a.tensors.iter().zip(&b.tensors) {
+        assert_eq!(x.name, y.name);
+        let same = x.values.iter().zip(&y.values).all(|(p, q)| p.to_bits() == q.to_bits());
+        assert!(same, "tensor {} differs after resume", x.name);
+    }
+
+    // Resuming with another config is refused before any step.
+    let mut other = config.clone();
+    other.seed = 8;
+    let e = Trainer::new(other, data, &split_dir, true).unwrap_err().to_string();
+    assert!(e.contains("train.toml"), "{e}");
+    let _ = std::fs::remove_dir_all(&full_dir);
+    let _ = std::fs::remove_dir_all(&split_dir);
+}
+
+#[test]
+fn a_stop_request_writes_a_checkpoint() {
+    let data = tiny_family();
+    let dir = run_dir("stop");
+    let mut trainer = Trainer::new(tiny_config(), data, &dir, false).unwrap();
+    let stop = AtomicBool::new(true);
+    assert_eq!(
+        trainer.run(None, &stop, &mut Silent).unwrap(),
+        TrainOutcome::Interrupted { steps: 0 }
+    );
+    assert!(trainer.paths().checkpoint().exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_data_is_refused_before_training() {
+    let mut data = tiny_family();
+    data.shapes[4].positions[17][1] = f64::NAN;
+    let e = Trainer::new(tiny_config(), data, &run_dir("nan"), false).unwrap_err().to_string();
+    assert!(e.contains("s1p1") && e.contains("vertex 17"), "{e}");
+    let mut data = tiny_family();
+    data.shapes[2].geodesic.pop();
+    let e = Trainer::new(tiny_config(), data, &run_dir("short"), false).unwrap_err().to_string();
+    assert!(e.contains("s0p2") && e.contains("geodesic"), "{e}");
+}
