@@ -1,7 +1,10 @@
 //! Measures the procedural family: template size and triangle quality, and how much geodesic
 //! distances change between poses of one style (small) and between styles in one pose (large).
 //!
-//! `cargo run --release -p limp-data --example procedural_isometry -- [target_vertices] [styles] [poses] [style_low] [style_high]`
+//! `cargo run --release -p limp-data --example procedural_isometry -- [target_vertices] [styles] [poses] [style_low] [style_high] [oversampling]`
+//!
+//! An `oversampling` above 1 extracts that many times the vertices and decimates with
+//! `limp-decimate` (`TemplateOptions::decimation_oversampling`); the default is no decimation.
 //!
 //! Geodesic distances from 128 spread sources, two ways: the heat method (`heat-geodesics`,
 //! robust, t = h²) and shortest paths along mesh edges (Dijkstra, a proxy). The change between
@@ -9,7 +12,8 @@
 
 use heat_geodesics::{HeatOptions, Sources, geodesic_distances};
 use limp_data::{
-    ProceduralFamily, ProceduralOptions, TemplateOptions, edge_graph_distances, mean_relative_change,
+    ProceduralFamily, ProceduralOptions, TemplateOptions, edge_graph_distances,
+    mean_relative_change,
 };
 
 fn summary(values: &[f64]) -> String {
@@ -33,7 +37,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let num_styles = arguments.get(1).map_or(4, |&a| a as usize);
     let num_poses = arguments.get(2).map_or(4, |&a| a as usize);
     let options = ProceduralOptions {
-        template: TemplateOptions { target_vertices, ..TemplateOptions::default() },
+        template: TemplateOptions {
+            target_vertices,
+            decimation_oversampling: arguments.get(5).copied().unwrap_or(1.0),
+            ..TemplateOptions::default()
+        },
         style_low: arguments.get(3).copied().unwrap_or(defaults.style_low),
         style_high: arguments.get(4).copied().unwrap_or(defaults.style_high),
         ..defaults
@@ -51,8 +59,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let mesh = family.shape(&options.style(s), &options.pose(p))?;
                 table[s][p] = if method == "heat method" {
                     let sources = Sources::Vertices(sources.clone());
-                    geodesic_distances(&mesh.positions, &mesh.faces, &sources, &HeatOptions::default())?
-                        .values
+                    geodesic_distances(
+                        &mesh.positions,
+                        &mesh.faces,
+                        &sources,
+                        &HeatOptions::default(),
+                    )?
+                    .values
                 } else {
                     edge_graph_distances(&mesh.positions, &mesh.faces, &sources)
                 };

@@ -66,13 +66,15 @@
 //!
 //! # Current state / limitations
 //!
-//! - The procedural template is extracted directly at the target resolution (surface nets,
-//!   Delaunay flips, relaxation); the [`TemplateDecimator`] step is pluggable but no
-//!   decimator is wired in by default (`limp-decimate` can implement it).
+//! - The procedural template is extracted directly at the target resolution by default (surface
+//!   nets, Delaunay flips, relaxation): at 2 000 vertices this gives better angles than
+//!   decimating a finer isosurface; [`QuadricDecimation`] (`limp-decimate`) is one option away
+//!   (`TemplateOptions::decimation_oversampling`) and is better below about 1 500 vertices.
 //! - Skinning is linear-blend; bends stay ≤ 40° per joint at the default amplitude, where
 //!   its volume loss is small. Strong poses (amplitude 1.5) may self-intersect.
-//! - Measured isometry of the default family (3 styles × 3 poses, 64 sources; see README):
-//!   geodesic change between poses of one style ≈ 2.5 %, between styles in one pose ≈ 12 %.
+//! - Measured isometry of the default family (heat-method geodesics, 4 styles × 4 poses, 128
+//!   sources; see README): mean relative geodesic change between poses of one style 2.3 %
+//!   (max 3.2 %), between styles in one pose 12.3 % (min 8.1 %).
 //! - Target matrices are held in memory in full (`#V²` entries per shape); a trainer for many
 //!   large shapes should load them per shape with [`TargetCache::load_or_compute`].
 //! - [`PairSampler`] scans its shapes per draw (O(shapes²)); fine for thousands of shapes.
@@ -104,7 +106,7 @@ pub use metrics::{
 };
 pub use procedural::{
     BONE_NAMES, NUM_BONES, NoDecimation, PoseParameters, ProceduralFamily, ProceduralOptions,
-    ProceduralRecord, StyleParameters, TemplateDecimator, TemplateOptions, TemplateStats,
-    mean_relative_change, write_procedural_dataset,
+    ProceduralRecord, QuadricDecimation, StyleParameters, TemplateDecimator, TemplateOptions,
+    TemplateStats, mean_relative_change, write_procedural_dataset,
 };
 pub use sampler::{PairKind, PairSampler};

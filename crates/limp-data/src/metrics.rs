@@ -63,15 +63,24 @@ impl MetricComputer for HeatGeodesicDistances {
         let options = &self.options;
         format!(
             "heat v1 time_step={:?} epsilon={:?} robust={} poisson_regularization={:?} backend={:?}",
-            options.time_step, options.epsilon, options.robust, options.poisson_regularization, options.backend
+            options.time_step,
+            options.epsilon,
+            options.robust,
+            options.poisson_regularization,
+            options.backend
         )
     }
 
     fn compute(&self, mesh: &TriMesh) -> Result<Vec<f64>, String> {
         let options = heat_geodesics::HeatOptions { symmetrize: true, ..self.options.clone() };
-        heat_geodesics::geodesic_distances(&mesh.positions, &mesh.faces, &heat_geodesics::Sources::All, &options)
-            .map(|matrix| matrix.values)
-            .map_err(|error| error.to_string())
+        heat_geodesics::geodesic_distances(
+            &mesh.positions,
+            &mesh.faces,
+            &heat_geodesics::Sources::All,
+            &options,
+        )
+        .map(|matrix| matrix.values)
+        .map_err(|error| error.to_string())
     }
 }
 

@@ -43,8 +43,12 @@ fn faust_layout_loads_and_caches() {
     // Editing one mesh rebuilds its entry only.
     write_shape(&dataset.shape_path(1), &shape(40)).unwrap();
     let edited = Dataset::load(dir.path(), &LoadOptions::default()).unwrap();
-    let outcomes: Vec<CacheOutcome> =
-        edited.target_matrices(&EuclideanDistances, &cache).unwrap().iter().map(|m| m.outcome).collect();
+    let outcomes: Vec<CacheOutcome> = edited
+        .target_matrices(&EuclideanDistances, &cache)
+        .unwrap()
+        .iter()
+        .map(|m| m.outcome)
+        .collect();
     assert_eq!(outcomes[1], CacheOutcome::Built(RebuildReason::Input));
     assert!([0, 2, 3].iter().all(|&i| outcomes[i] == CacheOutcome::Hit));
 }
@@ -56,7 +60,10 @@ fn loader_names_the_file_that_breaks_correspondence() {
     write_shape(&dir.path().join("tr_reg_001.off"), &limp_mesh::generators::icosphere(1)).unwrap();
     scan_faust(dir.path()).unwrap().write(dir.path()).unwrap();
     let error = Dataset::load(dir.path(), &LoadOptions::default()).unwrap_err();
-    assert!(matches!(error, DataError::VertexCountMismatch { found: 42, expected: 6, .. }), "{error}");
+    assert!(
+        matches!(error, DataError::VertexCountMismatch { found: 42, expected: 6, .. }),
+        "{error}"
+    );
     assert!(error.to_string().contains("tr_reg_001.off"), "{error}");
 
     // Same vertex count, faces renumbered: rejected unless shared faces are not required.
@@ -70,7 +77,10 @@ fn loader_names_the_file_that_breaks_correspondence() {
 
     std::fs::write(dir.path().join("tr_reg_001.off"), "OFF\n6 1 0\n").unwrap();
     let error = Dataset::load(dir.path(), &relaxed).unwrap_err();
-    assert!(matches!(error, DataError::Mesh { .. }) && error.to_string().contains("tr_reg_001.off"), "{error}");
+    assert!(
+        matches!(error, DataError::Mesh { .. }) && error.to_string().contains("tr_reg_001.off"),
+        "{error}"
+    );
 }
 
 #[test]
@@ -90,11 +100,15 @@ fn procedural_dataset_is_written_loaded_and_reproducible() {
     assert_eq!(dataset.len(), 6);
     assert_eq!(dataset.indices_of(Split::Test), vec![2, 5]);
     assert_eq!(dataset.manifest.shapes[4].file.to_str(), Some("style001_pose001.ply"));
-    assert_eq!((dataset.manifest.shapes[4].style.as_str(), dataset.manifest.shapes[4].pose.as_str()), ("1", "1"));
+    assert_eq!(
+        (dataset.manifest.shapes[4].style.as_str(), dataset.manifest.shapes[4].pose.as_str()),
+        ("1", "1")
+    );
 
     // procedural.json holds the ground truth parameters of every style and pose.
     let record: ProceduralRecord =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("procedural.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("procedural.json")).unwrap())
+            .unwrap();
     assert_eq!(record.options, options);
     assert_eq!(record.styles[1], options.style(1));
     assert_eq!(record.poses[2], options.pose(2));
@@ -115,7 +129,12 @@ fn procedural_dataset_is_written_loaded_and_reproducible() {
     for _ in 0..50 {
         let (i, j) = sampler.sample(PairKind::Isometric).unwrap();
         let (a, b) = (&dataset.manifest.shapes[i], &dataset.manifest.shapes[j]);
-        assert!(a.style == b.style && a.pose != b.pose && a.split == Split::Train && b.split == Split::Train);
+        assert!(
+            a.style == b.style
+                && a.pose != b.pose
+                && a.split == Split::Train
+                && b.split == Split::Train
+        );
         let (i, j) = sampler.sample(PairKind::NonIsometric).unwrap();
         assert_ne!(dataset.manifest.shapes[i].style, dataset.manifest.shapes[j].style);
     }
@@ -123,14 +142,22 @@ fn procedural_dataset_is_written_loaded_and_reproducible() {
     // Geodesic targets through the cache: symmetric, zero on the diagonal, cached.
     let cache = dataset.default_cache();
     let metric = HeatGeodesicDistances::default();
-    let geodesic = cache.load_or_compute("style000_pose000", &dataset.shape_path(0), &dataset.meshes[0], &metric).unwrap();
+    let geodesic = cache
+        .load_or_compute("style000_pose000", &dataset.shape_path(0), &dataset.meshes[0], &metric)
+        .unwrap();
     let n = dataset.num_vertices();
     for (row, col) in [(0, 1), (17, n - 1), (n / 2, 3)] {
         assert!((geodesic.get(row, col) - geodesic.get(col, row)).abs() < 1e-5);
         assert!(geodesic.get(row, col) >= 0.0);
     }
     assert!(geodesic.get(5, 5).abs() < 1e-3);
-    let reread = cache.load_or_compute("style000_pose000", &dataset.shape_path(0), &dataset.meshes[0], &metric).unwrap();
+    let reread = cache
+        .load_or_compute("style000_pose000", &dataset.shape_path(0), &dataset.meshes[0], &metric)
+        .unwrap();
     assert_eq!(reread.outcome, CacheOutcome::Hit);
-    assert!(cache.file_path("style000_pose000", &metric).starts_with(dir.path().join("cache").join(metric.name())));
+    assert!(
+        cache
+            .file_path("style000_pose000", &metric)
+            .starts_with(dir.path().join("cache").join(metric.name()))
+    );
 }

@@ -60,6 +60,22 @@ fn vertex_count_follows_the_target() {
 }
 
 #[test]
+fn decimated_template_is_closed_genus_zero_with_the_exact_count() {
+    let options = TemplateOptions {
+        target_vertices: 1000,
+        decimation_oversampling: 3.0,
+        ..TemplateOptions::default()
+    };
+    let family = ProceduralFamily::new(&options).unwrap();
+    let template = family.template();
+    template.validate().unwrap();
+    assert_eq!((template.euler_characteristic(), template.genus().unwrap()), (2, 0));
+    // Quadric decimation reaches the exact count; valence-3 merges may remove a few more.
+    assert!((990..=1000).contains(&template.num_vertices()), "{}", template.num_vertices());
+    assert!(family.stats().min_angle_degrees > 15.0, "{:?}", family.stats());
+}
+
+#[test]
 fn neutral_rest_shape_is_the_template() {
     let family = family();
     let shape = family.shape(&StyleParameters::NEUTRAL, &PoseParameters::rest()).unwrap();
@@ -123,13 +139,20 @@ fn isometry_changes() -> [(f64, f64); 2] {
     let n = family.template().num_vertices();
     let sources: Vec<u32> = (0..64).map(|i| (i * n / 64) as u32).collect();
     let heat = |mesh: &TriMesh| {
-        geodesic_distances(&mesh.positions, &mesh.faces, &Sources::Vertices(sources.clone()), &HeatOptions::default())
-            .unwrap()
-            .values
+        geodesic_distances(
+            &mesh.positions,
+            &mesh.faces,
+            &Sources::Vertices(sources.clone()),
+            &HeatOptions::default(),
+        )
+        .unwrap()
+        .values
     };
     let dijkstra = |mesh: &TriMesh| edge_graph_distances(&mesh.positions, &mesh.faces, &sources);
     let shapes: Vec<Vec<TriMesh>> = (0..3)
-        .map(|s| (0..3).map(|p| family.shape(&options.style(s), &options.pose(p)).unwrap()).collect())
+        .map(|s| {
+            (0..3).map(|p| family.shape(&options.style(s), &options.pose(p)).unwrap()).collect()
+        })
         .collect();
     let mut out = [(0.0, 0.0); 2];
     for (slot, metric) in out.iter_mut().zip([&heat as &dyn Fn(&TriMesh) -> Vec<f64>, &dijkstra]) {

@@ -41,6 +41,9 @@ pub struct TemplateOptions {
     pub skinning_blend_width: f64,
     /// Rounds of tangential relaxation of the extracted surface.
     pub relaxation_iterations: usize,
+    /// `1` (default): extract the isosurface at the target resolution. Above 1: extract this
+    /// many times the target vertex count and decimate with [`QuadricDecimation`].
+    pub decimation_oversampling: f64,
 }
 
 impl Default for TemplateOptions {
@@ -50,6 +53,7 @@ impl Default for TemplateOptions {
             union_blend_radius: 0.12,
             skinning_blend_width: 0.06,
             relaxation_iterations: 10,
+            decimation_oversampling: 1.0,
         }
     }
 }
@@ -75,6 +79,32 @@ impl TemplateDecimator for NoDecimation {
 
     fn decimate(&self, mesh: TriMesh, _target_vertices: usize) -> Result<TriMesh, DataError> {
         Ok(mesh)
+    }
+}
+
+/// Quadric-error edge collapse (`limp-decimate`, Garland–Heckbert with quality guards) from an
+/// isosurface with `oversampling` times the target vertex count.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuadricDecimation {
+    /// Vertex count of the isosurface over the target (default 4).
+    pub oversampling: f64,
+}
+
+impl Default for QuadricDecimation {
+    fn default() -> Self {
+        Self { oversampling: 4.0 }
+    }
+}
+
+impl TemplateDecimator for QuadricDecimation {
+    fn oversampling(&self) -> f64 {
+        self.oversampling
+    }
+
+    fn decimate(&self, mesh: TriMesh, target_vertices: usize) -> Result<TriMesh, DataError> {
+        limp_decimate::decimate(&mesh, &limp_decimate::DecimateOptions::vertices(target_vertices))
+            .map(|decimated| decimated.to_mesh())
+            .map_err(|error| DataError::Template { message: format!("decimation: {error}") })
     }
 }
 
@@ -107,12 +137,18 @@ pub struct ProceduralFamily {
 }
 
 impl ProceduralFamily {
-    /// Builds the template without decimation.
+    /// Builds the template, decimating when `options.decimation_oversampling > 1`.
     pub fn new(options: &TemplateOptions) -> Result<Self, DataError> {
-        Self::with_decimator(options, &NoDecimation)
+        if options.decimation_oversampling > 1.0 {
+            let decimator = QuadricDecimation { oversampling: options.decimation_oversampling };
+            Self::with_decimator(options, &decimator)
+        } else {
+            Self::with_decimator(options, &NoDecimation)
+        }
     }
 
-    /// Builds the template with a decimation step.
+    /// Builds the template with a custom decimation step (`options.decimation_oversampling` is
+    /// ignored: the decimator says its own oversampling).
     pub fn with_decimator(
         options: &TemplateOptions,
         decimator: &dyn TemplateDecimator,
@@ -288,6 +324,14 @@ fn validate_template_options(options: &TemplateOptions) -> Result<(), DataError>
         return Err(DataError::InvalidOption {
             option: "target_vertices",
             message: format!("{} (supported: 800 to 20000)", options.target_vertices),
+        });
+    }
+    if !(options.decimation_oversampling.is_finite()
+        && (1.0..=16.0).contains(&options.decimation_oversampling))
+    {
+        return Err(DataError::InvalidOption {
+            option: "decimation_oversampling",
+            message: format!("{} (supported: 1 to 16)", options.decimation_oversampling),
         });
     }
     let positive = [
