@@ -356,3 +356,31 @@ impl<D: ModelDevice> TensorCollection<f32, D> for LayerStack<D> {
         visitor.visit_fields((layers, norms), |_| ())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::BatchNormConfig;
+
+    #[test]
+    fn running_statistics_follow_pytorch_and_drive_eval_mode() {
+        let device = Cpu::default();
+        let mut norm = BatchNorm::new(&device, 2);
+        // Column 0: 1, 2, 3, 6 (mean 3, unbiased variance 14/3); column 1: constant 5.
+        let x: Matrix<Cpu> =
+            tensor_from_host(&device, &[1.0, 5.0, 2.0, 5.0, 3.0, 5.0, 6.0, 5.0], (4, 2));
+        let constants = BatchNormConfig { epsilon: 1e-5, momentum: 0.25 };
+        let train =
+            RunOptions { mode: Mode::Train, kernels: Kernels::Fused, batch_norm: constants };
+        norm.forward(x.clone(), Activation::Identity, &train);
+        let mean = norm.running_mean.as_vec();
+        let variance = norm.running_variance.as_vec();
+        assert!((mean[0] - 0.75 * 0.0 - 0.25 * 3.0).abs() < 1e-6 && (mean[1] - 1.25).abs() < 1e-6);
+        assert!((variance[0] - (0.75 + 0.25 * 14.0 / 3.0)).abs() < 1e-5);
+        assert!((variance[1] - 0.75).abs() < 1e-6, "a constant channel has variance 0");
+        let eval = RunOptions { mode: Mode::Eval, ..train };
+        let y = norm.forward(x, Activation::Identity, &eval).as_vec();
+        let expected = (1.0 - mean[0]) / (variance[0] + 1e-5).sqrt();
+        assert!((y[0] - expected).abs() < 1e-5, "{} vs {expected}", y[0]);
+    }
+}
