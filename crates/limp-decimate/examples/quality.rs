@@ -94,15 +94,20 @@ fn joint(target: usize) {
         hausdorff_distance(&shapes[s], &faces, &out.positions[s], &out.faces, SAMPLES_PER_FACE)
             / bounding_box_diagonal(&shapes[s])
     });
+    let mean_non_delaunay = (0..shapes.len())
+        .map(|s| non_delaunay_edge_fraction(&out.positions[s], &out.faces))
+        .sum::<f64>()
+        / shapes.len() as f64;
     println!(
         "{:<34} V={:>5} F={:>5} | worst shape: Hausdorff {:.4} % of diag | max angle {:6.2}° | \
-         non-Delaunay {:5.2} % | flips {} | relax {} | {:.2} s (one run)",
+         non-Delaunay {:5.2} % (mean over shapes {:.2} %) | flips {} | relax {} | {:.2} s (one run)",
         "default (subset, quality, flips)",
         out.kept_vertices.len(),
         out.faces.len(),
         100.0 * hausdorff,
         worst(&|s| max_corner_angle_degrees(&out.positions[s], &out.faces)),
         100.0 * worst(&|s| non_delaunay_edge_fraction(&out.positions[s], &out.faces)),
+        100.0 * mean_non_delaunay,
         out.num_flips,
         out.num_relaxations,
         seconds

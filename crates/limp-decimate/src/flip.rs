@@ -25,8 +25,8 @@ pub(crate) struct FlipGuards {
     pub(crate) cos_max_angle: f64,
 }
 
-/// Lawson flips on the live faces of `table` until every flippable edge is Delaunay (on
-/// average over the shapes), returning the number of flips. A flip must hold on every shape:
+/// Lawson flips on the live faces of `table` until no flippable edge is non-Delaunay on more
+/// shapes than its flip would be, returning the number of flips. A flip must hold on every shape:
 /// nearly flat before and after, no degenerate triangle, no new angle above the guard.
 pub(crate) fn flip_towards_delaunay(
     table: &mut CornerTable,
@@ -91,14 +91,17 @@ fn should_flip(
             return false;
         }
     }
-    // === Delaunay criterion, averaged over the shapes
-    let mut excess = 0.0;
+    // === Delaunay criterion: the flip must make the edge Delaunay on more shapes than it
+    // breaks (for one shape: the edge is non-Delaunay and its flip is not).
+    let mut gained = 0i64;
     for s in 0..num_shapes {
         let at = |v: u32| positions[v as usize * num_shapes + s];
         let (px, pu, pw, py) = (at(x), at(u), at(w), at(y));
-        excess += corner_angle(px, pu, pw) + corner_angle(py, pw, pu) - PI;
+        let before = corner_angle(px, pu, pw) + corner_angle(py, pw, pu) > PI + FLIP_TOLERANCE;
+        let after = corner_angle(pu, py, px) + corner_angle(pw, px, py) > PI + FLIP_TOLERANCE;
+        gained += i64::from(before) - i64::from(after);
     }
-    if excess <= FLIP_TOLERANCE * num_shapes as f64 {
+    if gained <= 0 {
         return false;
     }
     // === Guards on every shape: nearly flat before and after, nothing degenerate
