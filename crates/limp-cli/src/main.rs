@@ -19,12 +19,15 @@ struct Cli {
 enum Command {
     /// Decimate a mesh, or a collection in correspondence, by quadric edge collapse.
     Decimate(cmd::decimate::Args),
+    /// Heat-method geodesic distances of a mesh, written as a float64 .npy matrix.
+    Geodesics(cmd::geodesics::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Decimate(args) => cmd::decimate::run(args),
+        Command::Geodesics(args) => cmd::geodesics::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
