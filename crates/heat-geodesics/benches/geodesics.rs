@@ -21,12 +21,16 @@ fn bench_geodesics(c: &mut Criterion) {
             group.bench_function(BenchmarkId::new(format!("all_pairs_forward_{mode}"), n), |b| {
                 b.iter(|| solver.distances(&mesh.positions, &Sources::All).unwrap())
             });
-            group.bench_function(BenchmarkId::new(format!("all_pairs_forward_vjp_{mode}"), n), |b| {
-                b.iter(|| {
-                    let (distances, state) = solver.forward(&mesh.positions, &Sources::All).unwrap();
-                    state.vjp(&distances.values).unwrap()
-                })
-            });
+            group.bench_function(
+                BenchmarkId::new(format!("all_pairs_forward_vjp_{mode}"), n),
+                |b| {
+                    b.iter(|| {
+                        let (distances, state) =
+                            solver.forward(&mesh.positions, &Sources::All).unwrap();
+                        state.vjp(&distances.values).unwrap()
+                    })
+                },
+            );
             if robust {
                 solver.prefactor(&mesh.positions).unwrap();
                 group.throughput(Throughput::Elements(n as u64));

@@ -114,8 +114,11 @@ fn divergence_body(
         let area = mesh.areas[f];
         let rows = face.map(|v| v as usize * blocks);
         for b in 0..blocks {
-            let (_, y, _) =
-                normalized_gradient([&u[rows[0] + b], &u[rows[1] + b], &u[rows[2] + b]], g, epsilon_squared);
+            let (_, y, _) = normalized_gradient(
+                [&u[rows[0] + b], &u[rows[1] + b], &u[rows[2] + b]],
+                g,
+                epsilon_squared,
+            );
             for c in 0..3 {
                 let target = &mut divergence[rows[c] + b];
                 for l in 0..LANES {
@@ -274,12 +277,15 @@ fn outer_product_body(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cholesky::test_matrices::{grid_laplacian, unit_random};
     use crate::cholesky::CholeskyBackend;
+    use crate::cholesky::test_matrices::{grid_laplacian, unit_random};
 
     /// A Δ-complex-like face list on 7 vertices with arbitrary (algebraic) face data: the
     /// kernels are polynomial/rational in their inputs, so any values test them.
-    fn random_faces(state: &mut u64) -> (Vec<[u32; 3]>, Vec<f64>, Vec<[[f64; 2]; 3]>) {
+    /// Faces, areas and hat gradients.
+    type RandomFaces = (Vec<[u32; 3]>, Vec<f64>, Vec<[[f64; 2]; 3]>);
+
+    fn random_faces(state: &mut u64) -> RandomFaces {
         let faces = vec![[0, 1, 2], [2, 1, 3], [3, 4, 2], [4, 5, 6], [6, 0, 4], [1, 5, 3]];
         let areas = faces.iter().map(|_| 0.5 + unit_random(state)).collect();
         let gradients = faces
@@ -307,16 +313,25 @@ mod tests {
             let mut state = seed;
             let (faces, mut areas, mut gradients) = random_faces(&mut state);
             let blocks = 2;
-            let mut u: Vec<Lane> = (0..7 * blocks).map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5)).collect();
-            let bar: Vec<Lane> = (0..7 * blocks).map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5)).collect();
+            let mut u: Vec<Lane> = (0..7 * blocks)
+                .map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5))
+                .collect();
+            let bar: Vec<Lane> = (0..7 * blocks)
+                .map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5))
+                .collect();
             let mut u_bar = vec![[0.0; LANES]; u.len()];
             let mut bars = FaceBars::zeros(faces.len());
             let mesh = FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients };
-            normalized_gradient_divergence_vjp(mesh, epsilon, blocks, &u, &bar, &mut u_bar, &mut bars);
+            normalized_gradient_divergence_vjp(
+                mesh, epsilon, blocks, &u, &bar, &mut u_bar, &mut bars,
+            );
             let step = 1e-6;
             let check = |analytic: f64, plus: f64, minus: f64, what: &str| {
                 let fd = (plus - minus) / (2.0 * step);
-                assert!((fd - analytic).abs() <= 1e-6 * (1.0 + analytic.abs()), "{what}: {fd} vs {analytic}");
+                assert!(
+                    (fd - analytic).abs() <= 1e-6 * (1.0 + analytic.abs()),
+                    "{what}: {fd} vs {analytic}"
+                );
             };
             for i in 0..u.len() {
                 for l in 0..LANES {
@@ -333,18 +348,42 @@ mod tests {
             for f in 0..faces.len() {
                 let original = areas[f];
                 areas[f] = original + step;
-                let plus = divergence_loss(FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients }, epsilon, blocks, &u, &bar);
+                let plus = divergence_loss(
+                    FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients },
+                    epsilon,
+                    blocks,
+                    &u,
+                    &bar,
+                );
                 areas[f] = original - step;
-                let minus = divergence_loss(FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients }, epsilon, blocks, &u, &bar);
+                let minus = divergence_loss(
+                    FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients },
+                    epsilon,
+                    blocks,
+                    &u,
+                    &bar,
+                );
                 areas[f] = original;
                 check(bars.areas[f], plus, minus, "area");
                 for c in 0..3 {
                     for k in 0..2 {
                         let original = gradients[f][c][k];
                         gradients[f][c][k] = original + step;
-                        let plus = divergence_loss(FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients }, epsilon, blocks, &u, &bar);
+                        let plus = divergence_loss(
+                            FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients },
+                            epsilon,
+                            blocks,
+                            &u,
+                            &bar,
+                        );
                         gradients[f][c][k] = original - step;
-                        let minus = divergence_loss(FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients }, epsilon, blocks, &u, &bar);
+                        let minus = divergence_loss(
+                            FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients },
+                            epsilon,
+                            blocks,
+                            &u,
+                            &bar,
+                        );
                         gradients[f][c][k] = original;
                         check(bars.hat_gradients[f][c][k], plus, minus, "hat gradient");
                     }
@@ -360,8 +399,10 @@ mod tests {
         let matrix = grid_laplacian(4, 5, 0.5, 3);
         let n = matrix.num_rows;
         let mut state = 9;
-        let b: Vec<Lane> = (0..n).map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5)).collect();
-        let c: Vec<Lane> = (0..n).map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5)).collect();
+        let b: Vec<Lane> =
+            (0..n).map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5)).collect();
+        let c: Vec<Lane> =
+            (0..n).map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5)).collect();
         let solve = |values: &[f64], rhs: &[Lane]| {
             let mut factorization = CholeskyBackend::Faer.analyze(matrix.pattern()).unwrap();
             factorization.refactor(values).unwrap();
@@ -375,9 +416,18 @@ mod tests {
         let x = solve(&matrix.values, &b);
         let y = solve(&matrix.values, &c);
         let mut bar = vec![0.0; matrix.values.len()];
-        accumulate_outer_product_on_pattern(&matrix.col_offsets, &matrix.row_indices, 1, &y, &x, &mut bar);
+        accumulate_outer_product_on_pattern(
+            &matrix.col_offsets,
+            &matrix.row_indices,
+            1,
+            &y,
+            &x,
+            &mut bar,
+        );
         let slot_of = |i: usize, j: usize| {
-            (matrix.col_offsets[j]..matrix.col_offsets[j + 1]).find(|&s| matrix.row_indices[s] == i).unwrap()
+            (matrix.col_offsets[j]..matrix.col_offsets[j + 1])
+                .find(|&s| matrix.row_indices[s] == i)
+                .unwrap()
         };
         let step = 1e-6;
         for j in 0..n {
@@ -394,7 +444,10 @@ mod tests {
                 }
                 let fd = (loss(&plus) - loss(&minus)) / (2.0 * step);
                 let analytic = if mirror == s { bar[s] } else { bar[s] + bar[mirror] };
-                assert!((fd - analytic).abs() <= 1e-7 * (1.0 + analytic.abs()), "slot ({i}, {j}): {fd} vs {analytic}");
+                assert!(
+                    (fd - analytic).abs() <= 1e-7 * (1.0 + analytic.abs()),
+                    "slot ({i}, {j}): {fd} vs {analytic}"
+                );
             }
         }
     }

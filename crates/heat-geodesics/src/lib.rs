@@ -26,8 +26,7 @@
 //! # Example
 //! ```
 //! use heat_geodesics::{HeatGeodesicSolver, HeatOptions, Sources};
-//! // A regular octahedron: the geodesic distance between opposite poles is π/√2·… on its
-//! // surface; here we only check the basics.
+//! // A regular octahedron with its poles at ±z (vertices 4 and 5).
 //! let positions = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0],
 //!                  [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
 //! let faces = [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4],

@@ -31,7 +31,8 @@ impl PatternCache {
         faces: &[[u32; 3]],
         backend: CholeskyBackend,
     ) -> Result<Self, HeatError> {
-        let assembly = LaplacianAssembly::try_new(num_vertices, faces).map_err(HeatError::from_input)?;
+        let assembly =
+            LaplacianAssembly::try_new(num_vertices, faces).map_err(HeatError::from_input)?;
         let pattern = SymmetricPattern {
             num_rows: num_vertices,
             col_offsets: assembly.col_offsets(),
@@ -234,7 +235,16 @@ mod tests {
     /// The octahedron, as faces and its 12 edge lengths; stretching edge `[0, 2]` makes the
     /// angles opposite it obtuse, so robust mode flips it.
     fn octahedron(stretch: f64) -> (EdgeTopology, Vec<[u32; 3]>, Vec<f64>) {
-        let faces = vec![[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+        let faces = vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ];
         let topology = EdgeTopology::new(6, &faces).unwrap();
         let mut state = 5;
         let lengths = topology
@@ -281,10 +291,15 @@ mod tests {
         let variants = [
             HeatOptions { robust: false, ..Default::default() },
             HeatOptions::default(),
-            HeatOptions { time_step: TimeStep::Absolute(0.3), poisson_regularization: 0.1, ..Default::default() },
+            HeatOptions {
+                time_step: TimeStep::Absolute(0.3),
+                poisson_regularization: 0.1,
+                ..Default::default()
+            },
         ];
         for options in variants {
-            let reference = Operators::build(6, &topology, &faces, &lengths, &options, None).unwrap();
+            let reference =
+                Operators::build(6, &topology, &faces, &lengths, &options, None).unwrap();
             let mut state = 11;
             let nnz = reference.stiffness.len();
             let poisson_bar: Vec<f64> = (0..nnz).map(|_| unit_random(&mut state) - 0.5).collect();
@@ -292,7 +307,8 @@ mod tests {
             let mut face_bars = FaceBars::zeros(faces.len());
             for f in 0..faces.len() {
                 face_bars.areas[f] = unit_random(&mut state) - 0.5;
-                face_bars.hat_gradients[f] = [0, 1, 2].map(|_| [unit_random(&mut state) - 0.5, unit_random(&mut state) - 0.5]);
+                face_bars.hat_gradients[f] = [0, 1, 2]
+                    .map(|_| [unit_random(&mut state) - 0.5, unit_random(&mut state) - 0.5]);
             }
             let bars = (&poisson_bar[..], &heat_bar[..], &face_bars);
             let (_, flips) = loss(&topology, &faces, &lengths, &options, bars);

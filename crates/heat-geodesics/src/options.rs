@@ -61,9 +61,8 @@ impl Default for HeatOptions {
 impl HeatOptions {
     /// Checks every field's domain.
     pub fn validate(&self) -> Result<(), HeatError> {
-        let invalid = |name, reason: &str| {
-            Err(HeatError::InvalidOption { name, reason: reason.to_string() })
-        };
+        let invalid =
+            |name, reason: &str| Err(HeatError::InvalidOption { name, reason: reason.to_string() });
         match self.time_step {
             TimeStep::Coefficient(c) | TimeStep::Absolute(c) if !(c.is_finite() && c > 0.0) => {
                 return invalid("time_step", "must be finite and positive");

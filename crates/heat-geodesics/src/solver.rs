@@ -67,7 +67,12 @@ impl HeatGeodesicSolver {
         };
         Ok(Self {
             num_vertices,
-            faces: faces.to_vec(), topology: Arc::new(topology), options, pool, current: None })
+            faces: faces.to_vec(),
+            topology: Arc::new(topology),
+            options,
+            pool,
+            current: None,
+        })
     }
 
     /// Number of vertices.
@@ -120,8 +125,14 @@ impl HeatGeodesicSolver {
             Ok(operators) => operators.pattern,
             Err(shared) => shared.pattern.fresh(),
         });
-        let operators =
-            Operators::build(num_vertices, &self.topology, &self.faces, &lengths, &self.options, cache)?;
+        let operators = Operators::build(
+            num_vertices,
+            &self.topology,
+            &self.faces,
+            &lengths,
+            &self.options,
+            cache,
+        )?;
         self.current = Some(Arc::new(operators));
         Ok(())
     }
@@ -134,7 +145,8 @@ impl HeatGeodesicSolver {
     pub fn solve(&self, sources: &Sources) -> Result<DistanceMatrix, HeatError> {
         let operators = self.current.as_ref().expect("solve before prefactor");
         let sources = sources.resolve(operators.num_vertices)?;
-        let (distances, _) = run_forward(operators, &self.options, self.pool.as_deref(), sources, false)?;
+        let (distances, _) =
+            run_forward(operators, &self.options, self.pool.as_deref(), sources, false)?;
         Ok(distances)
     }
 
@@ -307,7 +319,11 @@ fn forward_panel(
             *d = poisson[v * blocks + b][l] - at_source;
         }
         if let Some(v) = row.iter().position(|d| !d.is_finite()) {
-            return Err(HeatError::NonFiniteResult { quantity: "distance", row: s as usize, column: v });
+            return Err(HeatError::NonFiniteResult {
+                quantity: "distance",
+                row: s as usize,
+                column: v,
+            });
         }
     }
     Ok(())
@@ -351,7 +367,10 @@ impl HeatState {
         let n = operators.num_vertices;
         let k = self.sources.len();
         if distances_bar.len() != n * k {
-            return Err(HeatError::GradientShapeMismatch { expected: n * k, found: distances_bar.len() });
+            return Err(HeatError::GradientShapeMismatch {
+                expected: n * k,
+                found: distances_bar.len(),
+            });
         }
         if let Some(index) = distances_bar.iter().position(|v| !v.is_finite()) {
             return Err(HeatError::NonFiniteGradient { index });
@@ -391,9 +410,17 @@ impl HeatState {
                     .fold(
                         || (zeros(), vec![[0.0; LANES]; panel_len], vec![[0.0; LANES]; panel_len]),
                         |(mut sums, mut first, mut second), (p, ((bar, heat), poisson))| {
-                            let sources = &self.sources[p * columns..(p * columns + columns).min(k)];
+                            let sources =
+                                &self.sources[p * columns..(p * columns + columns).min(k)];
                             self.backward_panel(
-                                blocks, sources, bar, heat, poisson, &mut first, &mut second, &mut sums,
+                                blocks,
+                                sources,
+                                bar,
+                                heat,
+                                poisson,
+                                &mut first,
+                                &mut second,
+                                &mut sums,
                             );
                             (sums, first, second)
                         },
@@ -411,11 +438,19 @@ impl HeatState {
         let edge_lengths_bar =
             operators.vjp(&self.options, &sums.poisson_bar, &sums.heat_bar, &sums.faces);
         if let Some(e) = edge_lengths_bar.iter().position(|v| !v.is_finite()) {
-            return Err(HeatError::NonFiniteResult { quantity: "edge length gradient", row: e, column: 0 });
+            return Err(HeatError::NonFiniteResult {
+                quantity: "edge length gradient",
+                row: e,
+                column: 0,
+            });
         }
         let positions = edge_lengths_vjp(&self.positions, &self.topology.edges, &edge_lengths_bar);
         if let Some(v) = positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
-            return Err(HeatError::NonFiniteResult { quantity: "position gradient", row: v, column: 0 });
+            return Err(HeatError::NonFiniteResult {
+                quantity: "position gradient",
+                row: v,
+                column: 0,
+            });
         }
         Ok(HeatGradient { positions, edge_lengths: edge_lengths_bar })
     }

@@ -24,7 +24,8 @@ fn errors(robust: bool) -> (f64, f64) {
     let (sources, exact) = exact_reference();
     assert_eq!(exact.len(), sources.len() * mesh.positions.len());
     let options = HeatOptions { robust, ..Default::default() };
-    let d = geodesic_distances(&mesh.positions, &mesh.faces, &Sources::Vertices(sources), &options).unwrap();
+    let d = geodesic_distances(&mesh.positions, &mesh.faces, &Sources::Vertices(sources), &options)
+        .unwrap();
     relative_errors(&d.values, &exact)
 }
 
@@ -32,7 +33,9 @@ fn errors(robust: bool) -> (f64, f64) {
 fn robust_mode_is_within_two_and_a_half_percent_of_exact_geodesics() {
     let (robust_relative, robust_absolute) = errors(true);
     let (plain_relative, plain_absolute) = errors(false);
-    println!("robust {robust_relative:.4} / {robust_absolute:.4}; plain {plain_relative:.4} / {plain_absolute:.4}");
+    println!(
+        "robust {robust_relative:.4} / {robust_absolute:.4}; plain {plain_relative:.4} / {plain_absolute:.4}"
+    );
     assert!(robust_relative <= 0.025, "robust mean relative error {robust_relative}");
     assert!(robust_relative < plain_relative, "robust {robust_relative} vs plain {plain_relative}");
 }

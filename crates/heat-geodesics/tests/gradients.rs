@@ -64,7 +64,12 @@ fn absolute_time_symmetrized_and_smoothed_variants_match_finite_differences() {
     let variants = [
         HeatOptions { time_step: TimeStep::Absolute(0.05), ..Default::default() },
         HeatOptions { symmetrize: true, chunk_columns: 5, ..Default::default() },
-        HeatOptions { epsilon: 1e-2, robust: false, time_step: TimeStep::Coefficient(3.0), ..Default::default() },
+        HeatOptions {
+            epsilon: 1e-2,
+            robust: false,
+            time_step: TimeStep::Coefficient(3.0),
+            ..Default::default()
+        },
     ];
     for (i, options) in variants.into_iter().enumerate() {
         let (error, _) = vjp_error(&mesh, options.clone(), Sources::All, 10 + i as u64);

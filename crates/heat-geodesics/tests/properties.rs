@@ -6,7 +6,9 @@ mod common;
 
 use common::{Mesh, Random, icosphere, jitter};
 use heat_geodesics::cholesky::CholeskyBackend;
-use heat_geodesics::{HeatError, HeatGeodesicSolver, HeatOptions, Sources, TimeStep, geodesic_distances};
+use heat_geodesics::{
+    HeatError, HeatGeodesicSolver, HeatOptions, Sources, TimeStep, geodesic_distances,
+};
 use proptest::prelude::*;
 
 fn all_pairs(mesh: &Mesh, options: &HeatOptions) -> Vec<f64> {
@@ -41,7 +43,8 @@ fn transform(mesh: &Mesh, angles: [f64; 3], scale: f64, shift: [f64; 3]) -> Mesh
 fn distances_vanish_at_sources_and_are_positive_elsewhere() {
     let mesh = jitter(&icosphere(2), 0.02, &mut Random(1));
     let sources = Sources::Vertices(vec![0, 77, 5, 77]);
-    let d = geodesic_distances(&mesh.positions, &mesh.faces, &sources, &HeatOptions::default()).unwrap();
+    let d = geodesic_distances(&mesh.positions, &mesh.faces, &sources, &HeatOptions::default())
+        .unwrap();
     assert_eq!(d.sources, vec![0, 77, 5, 77]);
     for (r, &s) in d.sources.iter().enumerate() {
         assert_eq!(d.get(r, s as usize), 0.0);
@@ -67,7 +70,12 @@ fn symmetrize_gives_a_symmetric_matrix_close_to_the_plain_one() {
     }
     assert!(max_difference(&plain, &symmetric) > 0.0, "the heat method is not symmetric by itself");
     let subset = Sources::Vertices(vec![1, 2]);
-    let error = geodesic_distances(&mesh.positions, &mesh.faces, &subset, &HeatOptions { symmetrize: true, ..Default::default() });
+    let error = geodesic_distances(
+        &mesh.positions,
+        &mesh.faces,
+        &subset,
+        &HeatOptions { symmetrize: true, ..Default::default() },
+    );
     assert_eq!(error.unwrap_err(), HeatError::SymmetrizeNeedsAllSources);
 }
 
@@ -76,7 +84,13 @@ fn gradient_of_the_distance_has_unit_norm_away_from_the_sources() {
     // Per face, |∇d| from the three vertex values in the face's plane; averaged over faces
     // farther than 0.3 from the source and closer than 2.5 (the antipode is a cut point).
     let mesh = icosphere(4);
-    let d = geodesic_distances(&mesh.positions, &mesh.faces, &Sources::Vertices(vec![0]), &HeatOptions::default()).unwrap();
+    let d = geodesic_distances(
+        &mesh.positions,
+        &mesh.faces,
+        &Sources::Vertices(vec![0]),
+        &HeatOptions::default(),
+    )
+    .unwrap();
     let (mut sum, mut count) = (0.0, 0);
     for face in &mesh.faces {
         let [a, b, c] = face.map(|v| v as usize);
@@ -105,7 +119,10 @@ fn faer_and_nalgebra_sparse_backends_agree() {
     let mesh = jitter(&icosphere(2), 0.05, &mut Random(3));
     for robust in [false, true] {
         let faer = all_pairs(&mesh, &HeatOptions { robust, ..Default::default() });
-        let reference = all_pairs(&mesh, &HeatOptions { robust, backend: CholeskyBackend::NalgebraSparse, ..Default::default() });
+        let reference = all_pairs(
+            &mesh,
+            &HeatOptions { robust, backend: CholeskyBackend::NalgebraSparse, ..Default::default() },
+        );
         let difference = max_difference(&faer, &reference);
         assert!(difference <= 1e-9, "robust {robust}: max difference {difference:e}");
     }
@@ -126,17 +143,19 @@ fn a_reused_solver_matches_fresh_ones_and_keeps_states_valid() {
     let base = icosphere(2);
     let first = jitter(&base, 0.05, &mut Random(5));
     let second = jitter(&base, 0.2, &mut Random(6));
-    let mut solver = HeatGeodesicSolver::new(base.positions.len(), &base.faces, HeatOptions::default()).unwrap();
+    let mut solver =
+        HeatGeodesicSolver::new(base.positions.len(), &base.faces, HeatOptions::default()).unwrap();
     let (d1, state1) = solver.forward(&first.positions, &Sources::All).unwrap();
     let d2 = solver.distances(&second.positions, &Sources::All).unwrap();
     assert_eq!(d1.values, all_pairs(&first, &HeatOptions::default()));
     assert_eq!(d2.values, all_pairs(&second, &HeatOptions::default()));
     // The first state still refers to the first geometry.
     let bar = vec![1.0; d1.values.len()];
-    let (_, fresh_state) = HeatGeodesicSolver::new(base.positions.len(), &base.faces, HeatOptions::default())
-        .unwrap()
-        .forward(&first.positions, &Sources::All)
-        .unwrap();
+    let (_, fresh_state) =
+        HeatGeodesicSolver::new(base.positions.len(), &base.faces, HeatOptions::default())
+            .unwrap()
+            .forward(&first.positions, &Sources::All)
+            .unwrap();
     assert_eq!(state1.vjp(&bar).unwrap(), fresh_state.vjp(&bar).unwrap());
     // prefactor + solve = distances.
     solver.prefactor(&first.positions).unwrap();
@@ -159,7 +178,12 @@ fn bad_input_is_reported_with_its_index() {
     let [a, _, c] = mesh.faces[3].map(|v| v as usize);
     positions[c] = positions[a];
     assert!(matches!(
-        geodesic_distances(&positions, &mesh.faces, &Sources::All, &HeatOptions { robust: false, ..options.clone() }),
+        geodesic_distances(
+            &positions,
+            &mesh.faces,
+            &Sources::All,
+            &HeatOptions { robust: false, ..options.clone() }
+        ),
         Err(HeatError::DegenerateFace { .. })
     ));
     // A third face on an existing edge.
@@ -167,18 +191,29 @@ fn bad_input_is_reported_with_its_index() {
     let [p, q, _] = faces[0];
     let far = (0..n as u32).find(|v| !mesh.faces[0].contains(v)).unwrap();
     faces.push([p, q, far]);
-    assert!(matches!(HeatGeodesicSolver::new(n, &faces, options.clone()), Err(HeatError::NonManifold(_))));
+    assert!(matches!(
+        HeatGeodesicSolver::new(n, &faces, options.clone()),
+        Err(HeatError::NonManifold(_))
+    ));
     // An extra vertex that no face uses.
     assert_eq!(
         HeatGeodesicSolver::new(n + 1, &mesh.faces, options.clone()).unwrap_err(),
         HeatError::UnreferencedVertex { vertex: n }
     );
     assert!(matches!(
-        geodesic_distances(&mesh.positions, &mesh.faces, &Sources::Vertices(vec![n as u32]), &options),
+        geodesic_distances(
+            &mesh.positions,
+            &mesh.faces,
+            &Sources::Vertices(vec![n as u32]),
+            &options
+        ),
         Err(HeatError::SourceOutOfRange { .. })
     ));
     let bad = HeatOptions { time_step: TimeStep::Coefficient(-1.0), ..Default::default() };
-    assert!(matches!(HeatGeodesicSolver::new(n, &mesh.faces, bad), Err(HeatError::InvalidOption { .. })));
+    assert!(matches!(
+        HeatGeodesicSolver::new(n, &mesh.faces, bad),
+        Err(HeatError::InvalidOption { .. })
+    ));
     let mut solver = HeatGeodesicSolver::new(n, &mesh.faces, options).unwrap();
     let (_, state) = solver.forward(&mesh.positions, &Sources::Vertices(vec![1])).unwrap();
     assert!(matches!(state.vjp(&[1.0]), Err(HeatError::GradientShapeMismatch { .. })));

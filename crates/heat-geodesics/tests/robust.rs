@@ -36,9 +36,9 @@ fn robust_mode_is_far_better_than_plain_on_obtuse_slivers() {
     let mut exact = Vec::new();
     for &s in &sources {
         let p = mesh.positions[s as usize];
-        exact.extend(mesh.positions.iter().map(|q| {
-            ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt()
-        }));
+        exact.extend(
+            mesh.positions.iter().map(|q| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt()),
+        );
     }
     let mut results = Vec::new();
     for robust in [false, true] {

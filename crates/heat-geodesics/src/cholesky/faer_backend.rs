@@ -69,9 +69,13 @@ impl FaerCholesky {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
             ..Default::default()
         };
-        let symbolic =
-            factorize_symbolic_cholesky(sparsity.as_ref(), Side::Lower, SymmetricOrdering::Amd, params)
-                .map_err(|e| FactorizationError::Symbolic(format!("{e:?}")))?;
+        let symbolic = factorize_symbolic_cholesky(
+            sparsity.as_ref(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            params,
+        )
+        .map_err(|e| FactorizationError::Symbolic(format!("{e:?}")))?;
         let forward = match symbolic.perm() {
             Some(perm) => perm.arrays().0.to_vec(),
             None => (0..n).collect(),
@@ -86,8 +90,13 @@ impl FaerCholesky {
                 ));
             }
         };
-        let analysis =
-            FaerAnalysis { pattern: sparsity, symbolic, forward, factor_col_offsets, factor_row_indices };
+        let analysis = FaerAnalysis {
+            pattern: sparsity,
+            symbolic,
+            forward,
+            factor_col_offsets,
+            factor_row_indices,
+        };
         Ok(Self::from_analysis(Arc::new(analysis)))
     }
 

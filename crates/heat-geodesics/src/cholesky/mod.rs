@@ -125,18 +125,15 @@ impl CholeskyBackend {
 
 /// Fill-reducing approximate minimum degree ordering of `pattern` (faer's AMD): returns
 /// `forward`, with `forward[new] = old`.
-pub(crate) fn amd_ordering(pattern: SymmetricPattern<'_>) -> Result<Vec<usize>, FactorizationError> {
+pub(crate) fn amd_ordering(
+    pattern: SymmetricPattern<'_>,
+) -> Result<Vec<usize>, FactorizationError> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::sparse::SymbolicSparseColMatRef;
     use faer::sparse::linalg::amd;
     let n = pattern.num_rows;
-    let symbolic = SymbolicSparseColMatRef::new_checked(
-        n,
-        n,
-        pattern.col_offsets,
-        None,
-        pattern.row_indices,
-    );
+    let symbolic =
+        SymbolicSparseColMatRef::new_checked(n, n, pattern.col_offsets, None, pattern.row_indices);
     let mut forward = vec![0usize; n];
     let mut inverse = vec![0usize; n];
     let mut memory = MemBuffer::try_new(amd::order_scratch::<usize>(n, pattern.row_indices.len()))

@@ -2,10 +2,12 @@
 //! matrix is permuted by faer's AMD ordering before the symbolic analysis, and values are
 //! gathered into the permuted slot order on every refactor. Solves run one column at a time.
 
-use super::{FactorizationError, SpdFactorization, SymmetricPattern, amd_ordering, first_non_finite};
+use super::{
+    FactorizationError, SpdFactorization, SymmetricPattern, amd_ordering, first_non_finite,
+};
+use nalgebra_sparse::factorization::{CholeskyError, CscCholesky, CscSymbolicCholesky};
 use nalgebra_sparse::na::DMatrixViewMut;
 use nalgebra_sparse::pattern::SparsityPattern;
-use nalgebra_sparse::factorization::{CholeskyError, CscCholesky, CscSymbolicCholesky};
 use std::sync::Arc;
 
 #[derive(Debug)]
@@ -84,11 +86,10 @@ impl SpdFactorization for NalgebraCholesky {
         }
         let result = match self.factor.as_mut() {
             Some(factor) => factor.refactor(&self.permuted_values),
-            None => CscCholesky::factor_numerical(
-                self.analysis.symbolic.clone(),
-                &self.permuted_values,
-            )
-            .map(|factor| self.factor = Some(factor)),
+            None => {
+                CscCholesky::factor_numerical(self.analysis.symbolic.clone(), &self.permuted_values)
+                    .map(|factor| self.factor = Some(factor))
+            }
         };
         result.map_err(|error| {
             self.factor = None;

@@ -115,7 +115,10 @@ fn indefinite_and_non_finite_matrices_are_reported() {
     }
     matrix.values[0] = f64::INFINITY;
     let mut factorization = CholeskyBackend::Faer.analyze(matrix.pattern()).unwrap();
-    assert_eq!(factorization.refactor(&matrix.values), Err(FactorizationError::NonFiniteValue { slot: 0 }));
+    assert_eq!(
+        factorization.refactor(&matrix.values),
+        Err(FactorizationError::NonFiniteValue { slot: 0 })
+    );
 }
 
 #[test]

@@ -16,14 +16,40 @@ pub struct Mesh {
 pub fn icosphere(level: usize) -> Mesh {
     let phi = (1.0 + 5f64.sqrt()) / 2.0;
     let mut positions: Vec<[f64; 3]> = vec![
-        [-1.0, phi, 0.0], [1.0, phi, 0.0], [-1.0, -phi, 0.0], [1.0, -phi, 0.0],
-        [0.0, -1.0, phi], [0.0, 1.0, phi], [0.0, -1.0, -phi], [0.0, 1.0, -phi],
-        [phi, 0.0, -1.0], [phi, 0.0, 1.0], [-phi, 0.0, -1.0], [-phi, 0.0, 1.0],
+        [-1.0, phi, 0.0],
+        [1.0, phi, 0.0],
+        [-1.0, -phi, 0.0],
+        [1.0, -phi, 0.0],
+        [0.0, -1.0, phi],
+        [0.0, 1.0, phi],
+        [0.0, -1.0, -phi],
+        [0.0, 1.0, -phi],
+        [phi, 0.0, -1.0],
+        [phi, 0.0, 1.0],
+        [-phi, 0.0, -1.0],
+        [-phi, 0.0, 1.0],
     ];
     let mut faces: Vec<[u32; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4],
-        [11, 10, 2], [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8],
-        [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for p in &mut positions {
         *p = normalize(*p);
@@ -75,7 +101,11 @@ pub fn read_mesh(path: &str) -> Mesh {
         let (nv, nf): (usize, usize) = (next().parse().unwrap(), next().parse().unwrap());
         let _edges = next();
         for _ in 0..nv {
-            positions.push([next().parse().unwrap(), next().parse().unwrap(), next().parse().unwrap()]);
+            positions.push([
+                next().parse().unwrap(),
+                next().parse().unwrap(),
+                next().parse().unwrap(),
+            ]);
         }
         for _ in 0..nf {
             assert_eq!(next(), "3", "only triangles");
@@ -128,7 +158,13 @@ pub fn jitter(mesh: &Mesh, amount: f64, random: &mut Random) -> Mesh {
     let positions = mesh
         .positions
         .iter()
-        .map(|p| [p[0] + amount * random.symmetric(), p[1] + amount * random.symmetric(), p[2] + amount * random.symmetric()])
+        .map(|p| {
+            [
+                p[0] + amount * random.symmetric(),
+                p[1] + amount * random.symmetric(),
+                p[2] + amount * random.symmetric(),
+            ]
+        })
         .collect();
     Mesh { positions, faces: mesh.faces.clone() }
 }
@@ -173,7 +209,9 @@ pub fn torus(columns: usize, rows: usize) -> Mesh {
 /// `sphere2562` (icosphere level 4), `torus6890` (130 × 53).
 pub fn named_mesh(name: &str) -> Mesh {
     match name {
-        "bumpy1000" => read_mesh(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/bumpy_decimated.off")),
+        "bumpy1000" => {
+            read_mesh(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/bumpy_decimated.off"))
+        }
         "sphere2562" => icosphere(4),
         "torus6890" => torus(130, 53),
         other => panic!("unknown mesh {other} (bumpy1000, sphere2562, torus6890)"),
