@@ -157,7 +157,7 @@ fn isometry_changes() -> [(f64, f64); 2] {
     let mut out = [(0.0, 0.0); 2];
     for (slot, metric) in out.iter_mut().zip([&heat as &dyn Fn(&TriMesh) -> Vec<f64>, &dijkstra]) {
         let distances: Vec<Vec<Vec<f64>>> =
-            shapes.iter().map(|row| row.iter().map(|mesh| metric(mesh)).collect()).collect();
+            shapes.iter().map(|row| row.iter().map(metric).collect()).collect();
         let (mut pose_changes, mut style_changes) = (Vec::new(), Vec::new());
         for s in 0..3 {
             for p in 0..3 {
