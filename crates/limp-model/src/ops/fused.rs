@@ -142,16 +142,19 @@ pub fn batch_norm_train<T: Tape<f32, Cpu>>(
     let shift_values = shift.as_vec();
 
     // === Batch statistics: mean, then the variance around it (two passes for accuracy).
+    // Per-row slices are cut to `n` so that the inner loops need no bounds checks.
+    let n = columns;
     let sums = chunked_column_sums(rows, columns, columns, |row, accumulator| {
-        for (sum, &value) in accumulator.iter_mut().zip(&input[row * columns..(row + 1) * columns])
-        {
-            *sum += f64::from(value);
+        let (accumulator, input_row) = (&mut accumulator[..n], &input[row * n..(row + 1) * n]);
+        for column in 0..n {
+            accumulator[column] += f64::from(input_row[column]);
         }
     });
     let mean: Vec<f32> = sums.iter().map(|sum| (sum / rows as f64) as f32).collect();
     let squares = chunked_column_sums(rows, columns, columns, |row, accumulator| {
-        let input_row = &input[row * columns..(row + 1) * columns];
-        for column in 0..columns {
+        let (accumulator, input_row) = (&mut accumulator[..n], &input[row * n..(row + 1) * n]);
+        let mean = &mean[..n];
+        for column in 0..n {
             let centered = f64::from(input_row[column] - mean[column]);
             accumulator[column] += centered * centered;
         }
@@ -162,19 +165,25 @@ pub fn batch_norm_train<T: Tape<f32, Cpu>>(
 
     // === Normalize, scale, shift, activate.
     let mut output = HostBuffer::new(rows * columns);
-    output.par_chunks_mut(ROW_CHUNK * columns).zip(input.par_chunks(ROW_CHUNK * columns)).for_each(
-        |(output_chunk, input_chunk)| {
-            for (output_row, input_row) in
-                output_chunk.chunks_exact_mut(columns).zip(input_chunk.chunks_exact(columns))
-            {
-                for column in 0..columns {
-                    let normalized = (input_row[column] - mean[column]) * inverse_deviation[column];
-                    output_row[column] =
-                        activation.value(scale_values[column] * normalized + shift_values[column]);
+    {
+        let (mean, inverse_deviation) = (&mean[..n], &inverse_deviation[..n]);
+        let (scale_values, shift_values) = (&scale_values[..n], &shift_values[..n]);
+        output.par_chunks_mut(ROW_CHUNK * n).zip(input.par_chunks(ROW_CHUNK * n)).for_each(
+            |(output_chunk, input_chunk)| {
+                for (output_row, input_row) in
+                    output_chunk.chunks_exact_mut(n).zip(input_chunk.chunks_exact(n))
+                {
+                    let (output_row, input_row) = (&mut output_row[..n], &input_row[..n]);
+                    for column in 0..n {
+                        let normalized =
+                            (input_row[column] - mean[column]) * inverse_deviation[column];
+                        output_row[column] = activation
+                            .value(scale_values[column] * normalized + shift_values[column]);
+                    }
                 }
-            }
-        },
-    );
+            },
+        );
+    }
     let y = tensor_from_host(x.device(), &output, (rows, columns));
     let statistics = BatchStatistics { mean: mean.clone(), variance };
 
@@ -185,41 +194,58 @@ pub fn batch_norm_train<T: Tape<f32, Cpu>>(
     tape.add_backward_op(move |grads| {
         grads.try_alloc_for(&x_ghost)?;
         let upstream = std::mem::take(&mut **grads.get_or_alloc_mut(&y_ghost)?);
-        let normalized_and_gradient = |row: usize, column: usize| {
-            let index = row * columns + column;
-            let normalized = (input[index] - mean[column]) * inverse_deviation[column];
-            let pre = scale_values[column] * normalized + shift_values[column];
-            (normalized, upstream[index] * activation.derivative(pre))
-        };
+        // Every per-row slice is cut to `columns` so that the inner loops need no bounds checks.
+        let n = columns;
+        let (mean, inverse_deviation) = (&mean[..n], &inverse_deviation[..n]);
+        let (scale_values, shift_values) = (&scale_values[..n], &shift_values[..n]);
         let sums = chunked_column_sums(rows, columns, 2 * columns, |row, accumulator| {
-            for column in 0..columns {
-                let (normalized, gradient) = normalized_and_gradient(row, column);
-                accumulator[column] += f64::from(gradient);
-                accumulator[columns + column] += f64::from(gradient * normalized);
+            let input_row = &input[row * n..(row + 1) * n];
+            let upstream_row = &upstream[row * n..(row + 1) * n];
+            let (shift_sums, scale_sums) = accumulator.split_at_mut(n);
+            let (shift_sums, scale_sums) = (&mut shift_sums[..n], &mut scale_sums[..n]);
+            for column in 0..n {
+                let normalized = (input_row[column] - mean[column]) * inverse_deviation[column];
+                let pre = scale_values[column] * normalized + shift_values[column];
+                let gradient = upstream_row[column] * activation.derivative(pre);
+                shift_sums[column] += f64::from(gradient);
+                scale_sums[column] += f64::from(gradient * normalized);
             }
         });
         let shift_sum: Vec<f32> = sums[..columns].iter().map(|&sum| sum as f32).collect();
         let scale_sum: Vec<f32> = sums[columns..].iter().map(|&sum| sum as f32).collect();
         {
             let rows_f32 = rows as f32;
+            let gain: Vec<f32> = scale_values
+                .iter()
+                .zip(inverse_deviation)
+                .map(|(scale, inverse)| scale * inverse)
+                .collect();
+            let shift_mean: Vec<f32> = shift_sum.iter().map(|sum| sum / rows_f32).collect();
+            let scale_mean: Vec<f32> = scale_sum.iter().map(|sum| sum / rows_f32).collect();
+            let (gain, shift_mean, scale_mean) = (&gain[..n], &shift_mean[..n], &scale_mean[..n]);
             let input_gradient: &mut [f32] = grads.get_or_alloc_mut(&x_ghost)?;
-            input_gradient.par_chunks_mut(ROW_CHUNK * columns).enumerate().for_each(
-                |(chunk, gradient_chunk)| {
-                    for (local, gradient_row) in
-                        gradient_chunk.chunks_exact_mut(columns).enumerate()
+            input_gradient
+                .par_chunks_mut(ROW_CHUNK * n)
+                .zip(input.par_chunks(ROW_CHUNK * n))
+                .zip(upstream.par_chunks(ROW_CHUNK * n))
+                .for_each(|((gradient_chunk, input_chunk), upstream_chunk)| {
+                    for ((gradient_row, input_row), upstream_row) in gradient_chunk
+                        .chunks_exact_mut(n)
+                        .zip(input_chunk.chunks_exact(n))
+                        .zip(upstream_chunk.chunks_exact(n))
                     {
-                        let row = chunk * ROW_CHUNK + local;
-                        for (column, out) in gradient_row.iter_mut().enumerate() {
-                            let (normalized, gradient) = normalized_and_gradient(row, column);
-                            *out += scale_values[column]
-                                * inverse_deviation[column]
-                                * (gradient
-                                    - shift_sum[column] / rows_f32
-                                    - normalized * scale_sum[column] / rows_f32);
+                        let (gradient_row, input_row, upstream_row) =
+                            (&mut gradient_row[..n], &input_row[..n], &upstream_row[..n]);
+                        for column in 0..n {
+                            let normalized =
+                                (input_row[column] - mean[column]) * inverse_deviation[column];
+                            let pre = scale_values[column] * normalized + shift_values[column];
+                            let gradient = upstream_row[column] * activation.derivative(pre);
+                            gradient_row[column] += gain[column]
+                                * (gradient - shift_mean[column] - normalized * scale_mean[column]);
                         }
                     }
-                },
-            );
+                });
         }
         {
             let scale_gradient: &mut [f32] = grads.get_or_alloc_mut(&scale_ghost)?;
