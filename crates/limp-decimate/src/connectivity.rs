@@ -70,25 +70,26 @@ impl CornerTable {
 
         // === Pair half-edges into opposite corners
         // Corner c faces the directed edge vertex[next c] → vertex[prev c].
-        let mut half_edges: Vec<(u32, u32, u32)> = (0..num_corners as u32)
+        // Sorted by the undirected edge packed into one u64 (low vertex in the high half).
+        let mut half_edges: Vec<(u64, u32)> = (0..num_corners as u32)
             .map(|c| {
                 let (from, to) = (vertex[next(c) as usize], vertex[prev(c) as usize]);
-                (from.min(to), from.max(to), c)
+                ((u64::from(from.min(to)) << 32) | u64::from(from.max(to)), c)
             })
             .collect();
         half_edges.sort_unstable();
         let mut opposite = vec![NONE; num_corners];
         let mut i = 0;
         while i < half_edges.len() {
-            let (low, high, c0) = half_edges[i];
+            let (key, c0) = half_edges[i];
             let mut j = i + 1;
-            while j < half_edges.len() && half_edges[j].0 == low && half_edges[j].1 == high {
+            while j < half_edges.len() && half_edges[j].0 == key {
                 j += 1;
             }
             match j - i {
                 1 => {}
                 2 => {
-                    let c1 = half_edges[i + 1].2;
+                    let c1 = half_edges[i + 1].1;
                     let from0 = vertex[next(c0) as usize];
                     let from1 = vertex[next(c1) as usize];
                     if from0 == from1 {
@@ -100,7 +101,10 @@ impl CornerTable {
                     opposite[c0 as usize] = c1;
                     opposite[c1 as usize] = c0;
                 }
-                _ => return Err(DecimateError::NonManifoldEdge { vertices: [low, high] }),
+                _ => {
+                    let vertices = [(key >> 32) as u32, key as u32];
+                    return Err(DecimateError::NonManifoldEdge { vertices });
+                }
             }
             i = j;
         }
