@@ -218,3 +218,35 @@ fn bad_input_is_named_in_the_error() {
         DecimateError::InvalidOptions { reason } if reason.contains("min_angle_degrees")
     ));
 }
+
+#[test]
+fn optimal_placement_on_a_grid_keeps_the_square_outline() {
+    // A bumpy grid so that the quadrics are not all singular.
+    let mut grid = generators::grid(16, 16);
+    for p in &mut grid.positions {
+        p[2] = 0.05 * (6.0 * p[0]).sin() * (5.0 * p[1]).cos();
+    }
+    let mut options = DecimateOptions::vertices(80);
+    options.placement = Placement::Optimal;
+    let out = decimate(&grid, &options).unwrap();
+    check_decimation(&grid, &out, 80, false);
+    // Boundary planes keep every output vertex inside the unit square (up to rounding).
+    for p in &out.positions {
+        assert!(p[0] > -1e-3 && p[0] < 1.0 + 1e-3 && p[1] > -1e-3 && p[1] < 1.0 + 1e-3, "{p:?}");
+    }
+}
+
+#[test]
+fn disconnected_components_are_decimated_together() {
+    // Two icospheres side by side: 2 components, Euler characteristic 4.
+    let sphere = generators::icosphere(2);
+    let n = sphere.num_vertices() as u32;
+    let mut positions = sphere.positions.clone();
+    positions.extend(sphere.positions.iter().map(|p| [p[0] + 3.0, p[1], p[2]]));
+    let mut faces = sphere.faces.clone();
+    faces.extend(sphere.faces.iter().map(|f| f.map(|v| v + n)));
+    let mesh = TriMesh::new(positions, faces);
+    let out = decimate(&mesh, &DecimateOptions::vertices(100)).unwrap();
+    check_decimation(&mesh, &out, 100, true);
+    assert_eq!(check_oriented_manifold(100, &out.faces).1, 4);
+}
