@@ -21,6 +21,10 @@ enum Command {
     Decimate(cmd::decimate::Args),
     /// Heat-method geodesic distances of a mesh, written as a float64 .npy matrix.
     Geodesics(cmd::geodesics::Args),
+    /// Write a dataset directory (the procedural shape family).
+    Prepare(cmd::prepare::Args),
+    /// Train a LIMP model on a dataset directory.
+    Train(cmd::train::Args),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +32,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Decimate(args) => cmd::decimate::run(args),
         Command::Geodesics(args) => cmd::geodesics::run(args),
+        Command::Prepare(args) => cmd::prepare::run(args),
+        Command::Train(args) => cmd::train::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -20,10 +20,12 @@
 
 pub mod align;
 pub mod config;
+pub mod data;
 pub mod schedule;
 pub mod trainer;
 
 pub use config::TrainConfig;
+pub use data::{LoadReport, load_training_set};
 pub use trainer::{
     Silent, StepLog, TrainError, TrainObserver, TrainOutcome, Trainer, TrainingSet, TrainingShape,
 };

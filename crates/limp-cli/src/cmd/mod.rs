@@ -2,3 +2,5 @@
 
 pub mod decimate;
 pub mod geodesics;
+pub mod prepare;
+pub mod train;

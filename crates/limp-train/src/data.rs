@@ -1,0 +1,73 @@
+//! From a dataset directory (`dataset.toml` + meshes) to a [`TrainingSet`]: the meshes of one
+//! split and their geodesic target matrices, read from the dataset's cache or computed by the
+//! heat method and stored there.
+
+use crate::trainer::{TrainError, TrainingSet, TrainingShape};
+use limp_data::{Dataset, HeatGeodesicDistances, LoadOptions, Split};
+use std::path::Path;
+
+/// What [`load_training_set`] did, for the caller to report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadReport {
+    /// Shapes of the split.
+    pub shapes: usize,
+    /// Vertices per shape.
+    pub vertices: usize,
+    /// Target matrices read from the cache.
+    pub cached: usize,
+    /// Target matrices computed (and stored in the cache).
+    pub computed: usize,
+}
+
+/// Loads the shapes of `split` from the dataset in `dir`, with their geodesic targets
+/// (all pairs, symmetrized, robust heat method at t = h²).
+///
+/// Every shape must share the first shape's faces: the decoder's outputs are meshed with them.
+pub fn load_training_set(
+    dir: &Path,
+    split: Split,
+) -> Result<(TrainingSet, LoadReport), TrainError> {
+    let data_error = |e: limp_data::DataError| TrainError::Data { message: e.to_string() };
+    let dataset =
+        Dataset::load(dir, &LoadOptions { require_shared_faces: true, ..LoadOptions::default() })
+            .map_err(data_error)?;
+    let indices = dataset.indices_of(split);
+    if indices.len() < 2 {
+        return Err(TrainError::Data {
+            message: format!(
+                "{}: the {split:?} split has {} shape(s); training needs at least 2",
+                dir.join(limp_data::MANIFEST_FILE_NAME).display(),
+                indices.len()
+            ),
+        });
+    }
+    let metric = HeatGeodesicDistances::default();
+    let cache = dataset.default_cache();
+    let mut report = LoadReport {
+        shapes: indices.len(),
+        vertices: dataset.num_vertices(),
+        cached: 0,
+        computed: 0,
+    };
+    let mut shapes = Vec::with_capacity(indices.len());
+    for &index in &indices {
+        let entry = &dataset.manifest.shapes[index];
+        let mesh = &dataset.meshes[index];
+        let target = cache
+            .load_or_compute(&entry.name(), &dataset.shape_path(index), mesh, &metric)
+            .map_err(data_error)?;
+        match target.outcome {
+            limp_data::CacheOutcome::Hit => report.cached += 1,
+            _ => report.computed += 1,
+        }
+        shapes.push(TrainingShape {
+            name: entry.name(),
+            style: entry.style.clone(),
+            pose: entry.pose.clone(),
+            positions: mesh.positions.clone(),
+            geodesic: target.values.to_f32(),
+        });
+    }
+    let faces = dataset.meshes[indices[0]].faces.clone();
+    Ok((TrainingSet { faces, shapes }, report))
+}
