@@ -5,6 +5,7 @@
 
 mod bench;
 mod tidy;
+mod train;
 
 use anyhow::{Result, bail};
 use std::path::{Path, PathBuf};
@@ -13,6 +14,9 @@ const USAGE: &str = "\
 usage: cargo xtask <command>
 
 commands:
+  train    train on the embedded procedural dataset (prepared when missing), under target/limp/
+           [--quick] [--preset small|coma|faust] [--dataset DIR] [--config FILE] [--resume RUN_DIR]
+  prepare  write the procedural dataset [--procedural] [--out DIR]
   tidy     check the architecture invariants of ARCHITECTURE.md
   bench    run every criterion bench in release and print one table of medians
            [--quick] [--filter SUBSTRING] [-p PACKAGE]
@@ -33,6 +37,8 @@ fn main() -> Result<()> {
                 bail!("{} architecture invariant violation(s)", problems.len())
             }
         }
+        Some("train") => train::train(&project_root(), &train::TrainArgs::parse(&args[1..])?),
+        Some("prepare") => train::prepare(&project_root(), &args[1..]),
         Some("bench") => bench::run(&project_root(), &bench::BenchArgs::parse(&args[1..])?),
         Some("-h" | "--help") | None => {
             print!("{USAGE}");

@@ -1,0 +1,245 @@
+//! `cargo xtask prepare` and `cargo xtask train`: build the release `limp` binary, prepare the
+//! embedded procedural dataset when it is missing, and train with a default config, writing
+//! everything under `target/limp/`.
+
+use anyhow::{Context, Result, bail};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The default dataset: the procedural family (4 styles × 5 poses, ~1 000 vertices).
+pub const DEFAULT_DATASET: &str = "target/limp/data/procedural";
+
+/// The main job's config: the `small` preset on the released schedule at 5 % of its length
+/// (2 500 steps), geodesic terms on 64 sampled source rows per decoded shape.
+pub const DEFAULT_CONFIG: &str = "\
+# cargo xtask train: the default run on the procedural dataset.
+seed = 0
+
+[model]
+preset = \"small\"
+
+[optimizer]
+learning_rate = 5e-4
+
+[batch]
+shapes = 8
+interpolation_pairs = 4
+isometric_pairs = 2
+non_isometric_pairs = 2
+
+[schedule]
+length = 0.05
+
+[geodesic]
+sources = 64
+t_coef = 1.0
+robust = true
+";
+
+/// `--quick`: the same terms and phases at 0.4 % of the released length (200 steps), fewer
+/// sampled rows; for CI and a first look.
+pub const QUICK_CONFIG: &str = "\
+# cargo xtask train --quick: every phase and term, briefly.
+seed = 0
+
+[model]
+preset = \"small\"
+
+[optimizer]
+learning_rate = 1e-3
+
+[batch]
+shapes = 6
+interpolation_pairs = 2
+isometric_pairs = 1
+non_isometric_pairs = 1
+
+[schedule]
+length = 0.004
+
+[geodesic]
+sources = 32
+";
+
+/// Options of `cargo xtask train`.
+#[derive(Debug, Default)]
+pub struct TrainArgs {
+    dataset: Option<PathBuf>,
+    preset: Option<String>,
+    config: Option<PathBuf>,
+    quick: bool,
+    resume: Option<PathBuf>,
+}
+
+impl TrainArgs {
+    /// Parses the arguments that follow `train`.
+    pub fn parse(args: &[String]) -> Result<Self> {
+        let mut out = Self::default();
+        let mut it = args.iter();
+        while let Some(a) = it.next() {
+            let mut value =
+                |name: &str| it.next().cloned().with_context(|| format!("{name} needs a value"));
+            match a.as_str() {
+                "--dataset" => out.dataset = Some(value("--dataset")?.into()),
+                "--preset" => out.preset = Some(value("--preset")?),
+                "--config" => out.config = Some(value("--config")?.into()),
+                "--resume" => out.resume = Some(value("--resume")?.into()),
+                "--quick" => out.quick = true,
+                other => bail!(
+                    "unknown train option `{other}` (known: --dataset DIR, --preset NAME, --config FILE, --quick, --resume RUN_DIR)"
+                ),
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Builds `limp` in release mode and returns its path.
+pub fn build_limp(root: &Path) -> Result<PathBuf> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo)
+        .current_dir(root)
+        .args(["build", "--release", "--package", "limp-cli", "--bin", "limp"])
+        .status()
+        .context("running cargo build")?;
+    if !status.success() {
+        bail!("building the release `limp` binary failed");
+    }
+    Ok(target_dir(root).join("release").join("limp"))
+}
+
+/// The cargo target directory.
+pub fn target_dir(root: &Path) -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root.join("target"))
+}
+
+fn run(limp: &Path, args: &[&str]) -> Result<()> {
+    eprintln!("xtask: {} {}", limp.display(), args.join(" "));
+    let status = Command::new(limp)
+        .args(args)
+        .status()
+        .with_context(|| format!("running {}", limp.display()))?;
+    if !status.success() {
+        bail!("`limp {}` failed ({status})", args.first().copied().unwrap_or(""));
+    }
+    Ok(())
+}
+
+/// Writes the procedural dataset into `out` unless it already holds one.
+pub fn prepare_procedural(limp: &Path, out: &Path) -> Result<()> {
+    if out.join("dataset.toml").is_file() {
+        eprintln!("xtask: dataset {} exists", out.display());
+        return Ok(());
+    }
+    run(limp, &["prepare", "--procedural", "--out", &out.to_string_lossy()])
+}
+
+/// `cargo xtask prepare ...`.
+pub fn prepare(root: &Path, args: &[String]) -> Result<()> {
+    let mut procedural = false;
+    let mut out: Option<PathBuf> = None;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--procedural" => procedural = true,
+            "--out" => out = Some(it.next().context("--out needs a value")?.into()),
+            other => bail!("unknown prepare option `{other}` (known: --procedural, --out DIR)"),
+        }
+    }
+    if !procedural {
+        bail!("cargo xtask prepare needs --procedural");
+    }
+    let limp = build_limp(root)?;
+    let out = out.unwrap_or_else(|| root.join(DEFAULT_DATASET));
+    prepare_procedural(&limp, &out)
+}
+
+/// `cargo xtask train ...`.
+pub fn train(root: &Path, args: &TrainArgs) -> Result<()> {
+    let limp = build_limp(root)?;
+    let base = target_dir(root).join("limp");
+    let dataset = match &args.dataset {
+        Some(d) => d.clone(),
+        None => {
+            let d = root.join(DEFAULT_DATASET);
+            prepare_procedural(&limp, &d)?;
+            d
+        }
+    };
+    if let Some(run_dir) = &args.resume {
+        return run(
+            &limp,
+            &[
+                "train",
+                "--data",
+                &dataset.to_string_lossy(),
+                "--out",
+                &run_dir.to_string_lossy(),
+                "--resume",
+            ],
+        );
+    }
+    let name = if args.quick { "quick" } else { "train" };
+    let run_dir = next_free(&base, name);
+    std::fs::create_dir_all(&base)?;
+    let config = match &args.config {
+        Some(c) => c.clone(),
+        None => {
+            let mut text = if args.quick { QUICK_CONFIG } else { DEFAULT_CONFIG }.to_string();
+            if let Some(preset) = &args.preset {
+                text = text.replace("preset = \"small\"", &format!("preset = \"{preset}\""));
+            }
+            let path =
+                base.join(format!("{}.toml", run_dir.file_name().unwrap().to_string_lossy()));
+            std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+            path
+        }
+    };
+    run(
+        &limp,
+        &[
+            "train",
+            "--config",
+            &config.to_string_lossy(),
+            "--data",
+            &dataset.to_string_lossy(),
+            "--out",
+            &run_dir.to_string_lossy(),
+        ],
+    )?;
+    eprintln!("xtask: run written to {}", run_dir.display());
+    Ok(())
+}
+
+/// `base/name-001`, `base/name-002`, …: the first that does not exist.
+fn next_free(base: &Path, name: &str) -> PathBuf {
+    (1..)
+        .map(|k| base.join(format!("{name}-{k:03}")))
+        .find(|p| !p.exists())
+        .expect("an unbounded range")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_names_never_overwrite() {
+        let base = std::env::temp_dir().join(format!("limp-xtask-{}", std::process::id()));
+        std::fs::create_dir_all(base.join("train-001")).unwrap();
+        std::fs::create_dir_all(base.join("train-002")).unwrap();
+        assert_eq!(next_free(&base, "train"), base.join("train-003"));
+        assert_eq!(next_free(&base, "quick"), base.join("quick-001"));
+        std::fs::remove_dir_all(&base).unwrap();
+    }
+
+    #[test]
+    fn argument_errors_are_clear() {
+        let e = TrainArgs::parse(&["--frobnicate".into()]).unwrap_err().to_string();
+        assert!(e.contains("--frobnicate") && e.contains("--quick"), "{e}");
+        let e = TrainArgs::parse(&["--dataset".into()]).unwrap_err().to_string();
+        assert!(e.contains("--dataset needs a value"), "{e}");
+        let a = TrainArgs::parse(&["--quick".into(), "--preset".into(), "coma".into()]).unwrap();
+        assert!(a.quick && a.preset.as_deref() == Some("coma"));
+    }
+}
