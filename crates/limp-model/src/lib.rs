@@ -65,9 +65,13 @@
 //!   `runtime_shape.rs`; it is sound for dfdx `=0.13.0` only, which the workspace pins.
 //! - The fused kernels, the custom-op bridge and Adam copy tensors through the host (dfdx has no
 //!   zero-copy view of tensor data). On the CPU that is a memcpy; on CUDA it would be a transfer.
+//! - Memory: dfdx's allocation cache is on for [`DfdxVae::new`]; every host-built tensor is
+//!   allocated by dfdx so the cache stays bounded, and [`memory::HostBuffer`] keeps about one
+//!   step's worth of host scratch buffers alive between steps (see [`memory`]).
 //! - The `cuda` feature compiles the model for `dfdx::tensor::Cuda` with the reference (dfdx-op)
-//!   kernels and the surrogate bridge. It has not been built or run here (no GPU, no CUDA
-//!   toolkit); it is never needed to build or test.
+//!   kernels and the surrogate bridge. It has only been type-checked here
+//!   (`cargo check -p limp-model --features cuda,dfdx/ci-check`, which skips dfdx's PTX build);
+//!   it has never run (no GPU, no CUDA toolkit). It is never needed to build or test.
 //! - Device errors (out of memory) panic, as dfdx's non-`try` API does; user data (lengths,
 //!   NaN, batch sizes, plans, callback failures, checkpoints) gives a [`ModelError`] or
 //!   [`CheckpointError`].

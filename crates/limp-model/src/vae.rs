@@ -6,7 +6,8 @@
 //! Every random draw (initial weights, reparameterization noise) comes from one ChaCha8 RNG that
 //! is part of the checkpoint: dfdx's device RNG is not serializable, so the noise is drawn on the
 //! host and passed in. With deterministic kernels (see `ops::fused`) a resumed run reproduces an
-//! uninterrupted one bit for bit.
+//! uninterrupted one bit for bit (same build and rayon thread count: gemm's blocking, and so its
+//! rounding, may depend on the thread count).
 
 use std::path::Path;
 
