@@ -42,8 +42,8 @@ pub(crate) struct Outcome {
 /// cheapest.
 ///
 /// `key` holds the bits of a non-negative cost (their integer order is the float order): a
-/// lower bound (quadric part only) for the entries of a sweep over all edges, the full cost as
-/// evaluated when the entry was made otherwise. Versions detect entries made stale by a later collapse
+/// lower bound (the quadric part) when the entry is first made, the full cost when it was
+/// re-inserted after an evaluation. Versions detect entries made stale by a later collapse
 /// into either endpoint (lazy invalidation); a collapse next to the edge can still change its
 /// cost, which the re-evaluation at pop time catches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -453,12 +453,19 @@ impl<'o> Collapser<'o> {
         }
     }
 
-    /// Evaluates the edge (a, b) fully and inserts it with its cost; an edge that fails a
-    /// guard now is left out (a later sweep retries it).
+    /// Inserts the edge (a, b) with a lower bound of its cost: the quadric part of its cheapest
+    /// allowed direction. The full evaluation waits until the entry is popped; when that cost
+    /// is higher than the next entry's, the entry goes back with it.
     fn push(&mut self, a: u32, b: u32) {
-        if let Some(evaluation) = self.evaluate(a, b) {
+        let mut cost = f64::INFINITY;
+        for (remove, keep) in [(a, b), (b, a)] {
+            if self.allowed_direction(remove, keep) {
+                cost = cost.min(self.quadric_cost(remove, keep));
+            }
+        }
+        if cost < f64::INFINITY {
             self.heap.push(Candidate {
-                key: cost_key(evaluation.cost),
+                key: cost_key(cost),
                 a,
                 b,
                 a_version: self.vertex_version[a as usize],
@@ -467,9 +474,7 @@ impl<'o> Collapser<'o> {
         }
     }
 
-    /// Inserts every edge with a lower bound of its cost (the quadric part alone, cheap): most
-    /// edges of a large mesh are never popped, and those that are get their full evaluation
-    /// then (and are re-inserted if it is higher than the next entry).
+    /// Inserts every edge (see [`Self::push`]).
     fn push_all_edges(&mut self) {
         for c in 0..self.table.vertex.len() as u32 {
             if !self.table.face_alive[c as usize / 3] {
@@ -482,21 +487,7 @@ impl<'o> Collapser<'o> {
             }
             let a = self.table.vertex[next(c) as usize];
             let b = self.table.vertex[prev(c) as usize];
-            let mut cost = f64::INFINITY;
-            for (remove, keep) in [(a, b), (b, a)] {
-                if self.allowed_direction(remove, keep) {
-                    cost = cost.min(self.quadric_cost(remove, keep));
-                }
-            }
-            if cost < f64::INFINITY {
-                self.heap.push(Candidate {
-                    key: cost_key(cost),
-                    a,
-                    b,
-                    a_version: self.vertex_version[a as usize],
-                    b_version: self.vertex_version[b as usize],
-                });
-            }
+            self.push(a, b);
         }
     }
 
