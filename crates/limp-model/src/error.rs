@@ -80,9 +80,6 @@ pub enum ModelError {
         /// What went non-finite.
         what: String,
     },
-    /// The dfdx device failed (out of memory, ...).
-    #[error("dfdx device error: {0}")]
-    Device(String),
 }
 
 /// A checkpoint that cannot be written or read.
