@@ -108,6 +108,8 @@ struct Setup {
 }
 
 impl Setup {
+    // `HeatOptions` is `#[non_exhaustive]`: it cannot be built with a struct expression here.
+    #[allow(clippy::field_reassign_with_default)]
     fn new() -> Self {
         let (first, faces) = bumpy_icosphere(4, 0.2, 1);
         let (second, _) = bumpy_icosphere(4, 0.3, 2);

@@ -154,13 +154,20 @@ impl Metric for HeatGeodesicMetric {
     }
 }
 
-/// `D ← (D + Dᵀ)/2` for a row-major `n × n` matrix.
+/// `D ← (D + Dᵀ)/2` for a row-major `n × n` matrix, in square blocks so that both the row and
+/// the column side of each block stay in cache.
 fn symmetrize_in_place(values: &mut [f64], n: usize) {
-    for a in 0..n {
-        for b in a + 1..n {
-            let mean = 0.5 * (values[a * n + b] + values[b * n + a]);
-            values[a * n + b] = mean;
-            values[b * n + a] = mean;
+    const BLOCK: usize = 64;
+    for row_block in (0..n).step_by(BLOCK) {
+        for column_block in (row_block..n).step_by(BLOCK) {
+            for a in row_block..(row_block + BLOCK).min(n) {
+                let first_column = if column_block == row_block { a + 1 } else { column_block };
+                for b in first_column..(column_block + BLOCK).min(n) {
+                    let mean = 0.5 * (values[a * n + b] + values[b * n + a]);
+                    values[a * n + b] = mean;
+                    values[b * n + a] = mean;
+                }
+            }
         }
     }
 }
@@ -182,5 +189,27 @@ impl MetricTape for HeatTape {
             self.state.vjp(distances_bar)?
         };
         Ok(gradient.positions)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn symmetrization_is_the_mean_with_the_transpose() {
+        for n in [1, 3, 64, 65, 130] {
+            let original: Vec<f64> = (0..n * n).map(|i| ((i * 7919) % 101) as f64).collect();
+            let mut values = original.clone();
+            symmetrize_in_place(&mut values, n);
+            for a in 0..n {
+                for b in 0..n {
+                    assert_eq!(
+                        values[a * n + b],
+                        0.5 * (original[a * n + b] + original[b * n + a])
+                    );
+                }
+            }
+        }
     }
 }

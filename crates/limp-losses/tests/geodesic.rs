@@ -27,6 +27,8 @@ fn meshes() -> Vec<(&'static str, Mesh)> {
 }
 
 /// Symmetrized heat distances of a data shape, as a dataset would precompute them.
+// `HeatOptions` is `#[non_exhaustive]`: it cannot be built with a struct expression here.
+#[allow(clippy::field_reassign_with_default)]
 fn data_geodesics(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<f64> {
     let mut options = HeatOptions::default();
     options.symmetrize = true;
