@@ -87,6 +87,10 @@ pub enum HeatError {
         /// Index into the flattened row-major gradient.
         index: usize,
     },
+    /// [`crate::HeatGeodesicSolver::solve`] was called before a geometry was factored (or after
+    /// the last factorization failed).
+    #[error("no geometry is factored: call prefactor, distances or forward first")]
+    NotPrefactored,
     /// The intrinsic Delaunay flips failed.
     #[error("intrinsic Delaunay triangulation failed: {0}")]
     IntrinsicDelaunay(CalculusError),

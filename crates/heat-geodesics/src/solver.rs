@@ -140,10 +140,11 @@ impl HeatGeodesicSolver {
     /// Distances from `sources` with the operators of the last [`HeatGeodesicSolver::prefactor`]
     /// (or `distances` / `forward`) call: two solves per panel of sources, no factorization.
     ///
-    /// # Panics
-    /// When no geometry was factored yet.
+    /// # Errors
+    /// [`HeatError::NotPrefactored`] when no geometry is factored, and those of the sources.
     pub fn solve(&self, sources: &Sources) -> Result<DistanceMatrix, HeatError> {
-        let operators = self.current.as_ref().expect("solve before prefactor");
+        self.check_symmetrize(sources)?;
+        let operators = self.current.as_ref().ok_or(HeatError::NotPrefactored)?;
         let sources = sources.resolve(operators.num_vertices)?;
         let (distances, _) =
             run_forward(operators, &self.options, self.pool.as_deref(), sources, false)?;
@@ -274,10 +275,14 @@ fn run_forward(
                 .try_for_each(|(p, ((h, q), out))| run_panel(p, h, q, out))?;
             Ok(Some((heat, poisson)))
         } else {
-            values.par_chunks_mut(columns * n).enumerate().try_for_each_init(
-                || (vec![[0.0; LANES]; panel_len], vec![[0.0; LANES]; panel_len]),
-                |(h, q), (p, out)| run_panel(p, h, q, out),
-            )?;
+            values
+                .par_chunks_mut(columns * n)
+                .enumerate()
+                .with_min_len(num_panels.div_ceil(rayon::current_num_threads()))
+                .try_for_each_init(
+                    || (vec![[0.0; LANES]; panel_len], vec![[0.0; LANES]; panel_len]),
+                    |(h, q), (p, out)| run_panel(p, h, q, out),
+                )?;
             Ok(None)
         }
     })?;
@@ -396,6 +401,7 @@ impl HeatState {
             };
             let (columns, blocks) = panel_shape(&self.options, k);
             let panel_len = n * blocks;
+            let num_panels = k.div_ceil(columns);
             let zeros = || BackwardSums {
                 poisson_bar: vec![0.0; num_slots],
                 heat_bar: vec![0.0; num_slots],
@@ -407,6 +413,9 @@ impl HeatState {
                     .zip(self.heat.par_chunks(panel_len))
                     .zip(self.poisson.par_chunks(panel_len))
                     .enumerate()
+                    // One accumulator per worker, not per work-stealing split: each holds
+                    // 2·nnz + 7·#F sums and two panels.
+                    .with_min_len(num_panels.div_ceil(rayon::current_num_threads()))
                     .fold(
                         || (zeros(), vec![[0.0; LANES]; panel_len], vec![[0.0; LANES]; panel_len]),
                         |(mut sums, mut first, mut second), (p, ((bar, heat), poisson))| {

@@ -40,6 +40,13 @@ fn transform(mesh: &Mesh, angles: [f64; 3], scale: f64, shift: [f64; 3]) -> Mesh
 }
 
 #[test]
+fn solvers_and_states_can_move_between_threads() {
+    fn assert_send<T: Send>() {}
+    assert_send::<HeatGeodesicSolver>();
+    assert_send::<heat_geodesics::HeatState>();
+}
+
+#[test]
 fn distances_vanish_at_sources_and_are_positive_elsewhere() {
     let mesh = jitter(&icosphere(2), 0.02, &mut Random(1));
     let sources = Sources::Vertices(vec![0, 77, 5, 77]);
@@ -215,6 +222,7 @@ fn bad_input_is_reported_with_its_index() {
         Err(HeatError::InvalidOption { .. })
     ));
     let mut solver = HeatGeodesicSolver::new(n, &mesh.faces, options).unwrap();
+    assert_eq!(solver.solve(&Sources::All).unwrap_err(), HeatError::NotPrefactored);
     let (_, state) = solver.forward(&mesh.positions, &Sources::Vertices(vec![1])).unwrap();
     assert!(matches!(state.vjp(&[1.0]), Err(HeatError::GradientShapeMismatch { .. })));
     let mut bar = vec![0.0; n];
