@@ -19,7 +19,7 @@
 //! - [`PairSampler`]: random, isometric (same style, different pose) and non-isometric
 //!   (different style) pairs; ChaCha8, serializable with serde for exact resumption.
 //! - [`ProceduralFamily`]: a quadruped template (≈ 2 000 vertices by default, closed genus-0,
-//!   minimum angle ≈ 28°) with 13 skinned bones; [`StyleParameters`] change proportions
+//!   angles 21°–117°) with 13 skinned bones; [`StyleParameters`] change proportions
 //!   (non-isometric), [`PoseParameters`] rotate joints (near-isometric).
 //!   [`write_procedural_dataset`] writes an `S × P` dataset directory from [`ProceduralOptions`].
 //!
@@ -67,14 +67,14 @@
 //! # Current state / limitations
 //!
 //! - The procedural template is extracted directly at the target resolution by default (surface
-//!   nets, Delaunay flips, relaxation): at 2 000 vertices this gives better angles than
-//!   decimating a finer isosurface; [`QuadricDecimation`] (`limp-decimate`) is one option away
-//!   (`TemplateOptions::decimation_oversampling`) and is better below about 1 500 vertices.
+//!   nets, Delaunay flips, relaxation); [`QuadricDecimation`] (`limp-decimate`) is one option
+//!   away (`TemplateOptions::decimation_oversampling`). Both give angles within about
+//!   20°–120° from 1 000 to 2 500 vertices; below 1 000 the thin legs degrade the worst triangles.
 //! - Skinning is linear-blend; bends stay ≤ 40° per joint at the default amplitude, where
 //!   its volume loss is small. Strong poses (amplitude 1.5) may self-intersect.
 //! - Measured isometry of the default family (heat-method geodesics, 4 styles × 4 poses, 128
-//!   sources; see README): mean relative geodesic change between poses of one style 2.3 %
-//!   (max 3.2 %), between styles in one pose 12.3 % (min 8.1 %).
+//!   sources; see README): mean relative geodesic change between poses of one style 2.4 %
+//!   (max 3.4 %), between styles in one pose 12.3 % (min 8.0 %).
 //! - Target matrices are held in memory in full (`#V²` entries per shape); a trainer for many
 //!   large shapes should load them per shape with [`TargetCache::load_or_compute`].
 //! - [`PairSampler`] scans its shapes per draw (O(shapes²)); fine for thousands of shapes.

@@ -43,7 +43,7 @@ fn template_is_a_valid_closed_genus_zero_mesh_of_good_triangles() {
     let stats = family.stats();
     assert_eq!(stats.num_faces, 2 * stats.num_vertices - 4);
     assert!((1800..=2200).contains(&stats.num_vertices), "{stats:?}");
-    // Measured 27.7° / 108.6° at the default resolution; the bounds leave room for tuning.
+    // Measured 21.5° / 117.3° at the default resolution.
     assert!(stats.min_angle_degrees > 20.0 && stats.max_angle_degrees < 125.0, "{stats:?}");
 }
 

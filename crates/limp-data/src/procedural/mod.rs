@@ -171,10 +171,10 @@ impl ProceduralFamily {
         // A first extraction at a coarse probe spacing measures vertices per unit spacing⁻²:
         // surface nets put about one vertex per grid-cell face the surface crosses.
         let probe_spacing = 0.1;
-        let probe = extract(&cones, &field, probe_spacing, [0.0; 3]);
+        let probe = extract(&cones, blend, &field, probe_spacing, [0.0; 3]);
         let mut spacing = probe_spacing * (probe.positions.len() as f64 / wanted).sqrt();
         // One secant correction from the count at that spacing brings it within a few percent.
-        let first = extract(&cones, &field, spacing, [0.0; 3]);
+        let first = extract(&cones, blend, &field, spacing, [0.0; 3]);
         spacing *= (first.positions.len() as f64 / wanted).sqrt();
         let mut attempts = Vec::new();
         let mut extracted = loop {
@@ -185,7 +185,7 @@ impl ProceduralFamily {
             // low-discrepancy sequence), so that successive attempts sample new positions.
             let shift = [0.618_034, 0.414_214, 0.732_051]
                 .map(|step| (attempts.len() as f64 * step).fract());
-            let candidate = extract(&cones, &field, spacing, shift);
+            let candidate = extract(&cones, blend, &field, spacing, shift);
             match isosurface::check_closed_genus_zero(candidate.positions.len(), &candidate.faces) {
                 Ok(()) => break candidate,
                 Err(message) => attempts
@@ -294,10 +294,11 @@ impl ProceduralFamily {
     }
 }
 
-/// Bounding box of the bones with a margin, then surface nets at `spacing` on a grid shifted by
+/// Bounding box of the bones (smooth union with radius `blend`) with a margin, then surface nets at `spacing` on a grid shifted by
 /// `shift` (fractions of a cell, each in `[0, 1)`).
 fn extract(
     cones: &[sdf::RoundCone],
+    blend: f64,
     field: &(dyn Fn(Vector) -> f64 + Sync),
     spacing: f64,
     shift: [f64; 3],
@@ -312,9 +313,10 @@ fn extract(
             }
         }
     }
-    // The smooth union only removes material (smooth_min ≤ min), so the bones' box bounds the
-    // surface; two spacings of margin keep the grid's outer points outside.
-    let margin = 2.0 * spacing;
+    // Each smooth minimum lies at most blend / 4 below the plain minimum, so the field is at
+    // least (min over bones) − (#bones − 1)·blend / 4 and the surface lies within that distance
+    // of the bones' box; two more spacings keep the grid's outer points outside.
+    let margin = (cones.len() - 1) as f64 * blend / 4.0 + 2.0 * spacing;
     let lower: Vector = std::array::from_fn(|axis| lower[axis] - margin - shift[axis] * spacing);
     isosurface::surface_nets(field, lower, upper.map(|u| u + margin), spacing)
 }
