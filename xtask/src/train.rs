@@ -6,8 +6,9 @@ use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The default dataset: the procedural family (4 styles × 5 poses, ~1 000 vertices).
-pub const DEFAULT_DATASET: &str = "target/limp/data/procedural";
+/// The default dataset, under the target directory: the procedural family (4 styles × 5 poses,
+/// ~1 000 vertices).
+pub const DEFAULT_DATASET: &str = "limp/data/procedural";
 
 /// The main job's config: the `small` preset on the released schedule at 5 % of its length
 /// (2 500 steps), geodesic terms on 64 sampled source rows per decoded shape.
@@ -150,7 +151,7 @@ pub fn prepare(root: &Path, args: &[String]) -> Result<()> {
         bail!("cargo xtask prepare needs --procedural");
     }
     let limp = build_limp(root)?;
-    let out = out.unwrap_or_else(|| root.join(DEFAULT_DATASET));
+    let out = out.unwrap_or_else(|| target_dir(root).join(DEFAULT_DATASET));
     prepare_procedural(&limp, &out)
 }
 
@@ -161,7 +162,7 @@ pub fn train(root: &Path, args: &TrainArgs) -> Result<()> {
     let dataset = match &args.dataset {
         Some(d) => d.clone(),
         None => {
-            let d = root.join(DEFAULT_DATASET);
+            let d = target_dir(root).join(DEFAULT_DATASET);
             prepare_procedural(&limp, &d)?;
             d
         }
