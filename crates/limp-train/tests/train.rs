@@ -199,3 +199,49 @@ fn bad_data_is_refused_before_training() {
     let e = Trainer::new(tiny_config(), data, &run_dir("short"), false).unwrap_err().to_string();
     assert!(e.contains("s0p2") && e.contains("geodesic"), "{e}");
 }
+
+/// The real data path: a procedural dataset written to disk (3 styles × 3 poses of the
+/// creature at its smallest supported resolution), loaded with cached heat-geodesic targets,
+/// trained through every phase.
+#[test]
+fn trains_on_a_procedural_dataset_directory() {
+    let data_dir = run_dir("procedural-data");
+    let options = limp_data::ProceduralOptions {
+        num_styles: 3,
+        num_poses: 3,
+        test_poses: 1,
+        template: limp_data::TemplateOptions { target_vertices: 800, ..Default::default() },
+        ..Default::default()
+    };
+    limp_data::write_procedural_dataset(&data_dir, &options).unwrap();
+    let (data, report) = limp_train::load_training_set(&data_dir, limp_data::Split::Train).unwrap();
+    assert_eq!((report.shapes, report.computed, report.cached), (6, 6, 0));
+    // A second load reads every target from the cache.
+    let (again, report) =
+        limp_train::load_training_set(&data_dir, limp_data::Split::Train).unwrap();
+    assert_eq!((report.cached, report.computed), (6, 0));
+    assert_eq!(again, data);
+
+    let mut config = tiny_config();
+    config.geodesic.sources = 8;
+    let dir = run_dir("procedural-run");
+    let mut trainer = Trainer::new(config, data, &dir, false).unwrap();
+    let total = trainer.schedule().total_steps() as u64;
+    assert_eq!(
+        trainer.run(None, &AtomicBool::new(false), &mut Silent).unwrap(),
+        TrainOutcome::Finished { steps: total }
+    );
+    let logs = trainer::read_metrics(&trainer.paths().metrics()).unwrap();
+    assert!(logs.iter().all(|l| l.problem.is_none() && l.total.is_finite()));
+    let recon = |l: &limp_train::StepLog| {
+        l.terms.iter().find(|t| t.name == "reconstruction").unwrap().value
+    };
+    assert!(
+        recon(&logs[29]) < 0.7 * recon(&logs[0]),
+        "{} -> {}",
+        recon(&logs[0]),
+        recon(&logs[29])
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&data_dir);
+}
