@@ -490,7 +490,7 @@ impl Trainer {
             let step = self.model.step();
             // Checkpoints are written only after clean steps, so the one on disk is always good.
             if log.problem.is_none()
-                && (step % self.config.checkpoint_every as u64 == 0 || step == total)
+                && (step.is_multiple_of(self.config.checkpoint_every as u64) || step == total)
             {
                 self.checkpoint()?;
                 dirty_since_checkpoint = false;
