@@ -336,8 +336,7 @@ mod tests {
 
     #[test]
     fn round_trips_through_toml() {
-        let mut c = TrainConfig::default();
-        c.seed = 42;
+        let mut c = TrainConfig { seed: 42, ..TrainConfig::default() };
         c.geodesic.sources = 64;
         c.schedule.custom = Some(Schedule::released(0.002));
         let back = parse(&c.to_toml()).unwrap();

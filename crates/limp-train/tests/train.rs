@@ -64,8 +64,7 @@ fn tiny_config() -> TrainConfig {
     .into_iter()
     .map(|(name, steps, weights)| Phase { name: name.into(), steps, weights })
     .collect();
-    let mut config = TrainConfig::default();
-    config.seed = 7;
+    let mut config = TrainConfig { seed: 7, ..TrainConfig::default() };
     config.optimizer.learning_rate = 3e-3;
     config.batch.shapes = 4;
     config.batch.interpolation_pairs = 2;
