@@ -145,6 +145,17 @@ impl FaceBars {
         Self { areas: vec![0.0; num_faces], hat_gradients: vec![[[0.0; 2]; 3]; num_faces] }
     }
 
+    /// The bars of faces listed in `order` (`self` holds face `order[position]` at
+    /// `position`), back in face order.
+    pub fn unordered(&self, order: &[u32]) -> Self {
+        let mut bars = Self::zeros(order.len());
+        for (position, &f) in order.iter().enumerate() {
+            bars.areas[f as usize] = self.areas[position];
+            bars.hat_gradients[f as usize] = self.hat_gradients[position];
+        }
+        bars
+    }
+
     pub fn add(&mut self, other: &FaceBars) {
         for (a, b) in self.areas.iter_mut().zip(&other.areas) {
             *a += b;
@@ -238,10 +249,11 @@ fn divergence_vjp_body(
 multiversioned! {
     /// `bar[slot(i, j)] −= Σ_columns left[i] · right[j]` over the slots of a CSC pattern: the
     /// restriction of `−L Rᵀ` to the pattern (the matrix bar of a solve `X = A⁻¹ B` is
-    /// `−B̄_solved Xᵀ`).
+    /// `−B̄_solved Xᵀ`). Vertex `v` of the pattern is row `inverse[v]` of the panels.
     pub(crate) fn accumulate_outer_product_on_pattern(
     col_offsets: &[usize],
     row_indices: &[usize],
+    inverse: &[usize],
     blocks: usize,
     left: &[Lane],
     right: &[Lane],
@@ -253,15 +265,16 @@ multiversioned! {
 fn outer_product_body(
     col_offsets: &[usize],
     row_indices: &[usize],
+    inverse: &[usize],
     blocks: usize,
     left: &[Lane],
     right: &[Lane],
     bar: &mut [f64],
 ) {
     for j in 0..col_offsets.len() - 1 {
-        let right_row = &right[j * blocks..(j + 1) * blocks];
+        let right_row = &right[inverse[j] * blocks..(inverse[j] + 1) * blocks];
         for slot in col_offsets[j]..col_offsets[j + 1] {
-            let i = row_indices[slot];
+            let i = inverse[row_indices[slot]];
             let left_row = &left[i * blocks..(i + 1) * blocks];
             let mut sum = [0.0; LANES];
             for (l, r) in left_row.iter().zip(right_row) {
@@ -419,6 +432,7 @@ mod tests {
         accumulate_outer_product_on_pattern(
             &matrix.col_offsets,
             &matrix.row_indices,
+            &(0..n).collect::<Vec<_>>(),
             1,
             &y,
             &x,

@@ -23,6 +23,14 @@ pub(crate) struct PatternCache {
     pub assembly: Arc<LaplacianAssembly>,
     pub heat: Box<dyn SpdFactorization>,
     pub poisson: Box<dyn SpdFactorization>,
+    /// `inverse[old] = new` of the factorizations' shared row order: the panels of the
+    /// pipeline store vertex `v` in row `inverse[v]`, so the solves need no permuting.
+    pub inverse: Arc<[usize]>,
+    /// The face order of the panel kernels, `panel_face_order[position] = face`: sorted by
+    /// the faces' first row in the panels, so the kernels sweep the panels' rows in order.
+    pub panel_face_order: Arc<[u32]>,
+    /// `faces` in that order, renumbered into the panels' rows (`inverse[v]` for each corner).
+    pub panel_faces: Arc<[[u32; 3]]>,
 }
 
 impl PatternCache {
@@ -42,7 +50,26 @@ impl PatternCache {
             .analyze(pattern)
             .map_err(|error| HeatError::Factorization { system: HeatSystem::Heat, error })?;
         let poisson = heat.fresh();
-        Ok(Self { faces: faces.to_vec(), assembly: Arc::new(assembly), heat, poisson })
+        debug_assert_eq!(heat.ordering(), poisson.ordering(), "fresh shares the ordering");
+        let mut inverse = vec![0; num_vertices];
+        match heat.ordering() {
+            Some(forward) => forward.iter().enumerate().for_each(|(new, &old)| inverse[old] = new),
+            None => inverse.iter_mut().enumerate().for_each(|(v, new)| *new = v),
+        }
+        let renumbered: Vec<[u32; 3]> =
+            faces.iter().map(|face| face.map(|v| inverse[v as usize] as u32)).collect();
+        let mut panel_face_order: Vec<u32> = (0..faces.len() as u32).collect();
+        panel_face_order.sort_by_key(|&f| renumbered[f as usize].iter().min().copied());
+        let panel_faces = panel_face_order.iter().map(|&f| renumbered[f as usize]).collect();
+        Ok(Self {
+            faces: faces.to_vec(),
+            assembly: Arc::new(assembly),
+            heat,
+            poisson,
+            inverse: inverse.into(),
+            panel_face_order: panel_face_order.into(),
+            panel_faces,
+        })
     }
 
     /// A cache for the same pattern whose factorizations can be refilled while `self`'s are
@@ -53,6 +80,9 @@ impl PatternCache {
             assembly: Arc::clone(&self.assembly),
             heat: self.heat.fresh(),
             poisson: self.poisson.fresh(),
+            inverse: Arc::clone(&self.inverse),
+            panel_face_order: Arc::clone(&self.panel_face_order),
+            panel_faces: Arc::clone(&self.panel_faces),
         }
     }
 }
@@ -68,7 +98,9 @@ pub(crate) struct Operators {
     pub corner_lengths: Vec<[f64; 3]>,
     pub delaunay: Option<IntrinsicDelaunay>,
     pub areas: Vec<f64>,
-    pub hat_gradients: Vec<[[f64; 2]; 3]>,
+    /// `areas` and the hat gradients `∇φ_c` in the panel kernels' face order.
+    pub panel_areas: Vec<f64>,
+    pub panel_hat_gradients: Vec<[[f64; 2]; 3]>,
     pub mass: Vec<f64>,
     pub stiffness: Vec<f64>,
     /// Mean input edge length `h` and heat time step `t`.
@@ -85,8 +117,14 @@ impl Operators {
         &self.pattern.faces
     }
 
+    /// The face data for the panel kernels: faces in the panel face order, numbered in the
+    /// panels' row order.
     pub fn face_data(&self) -> FaceData<'_> {
-        FaceData { faces: self.faces(), areas: &self.areas, hat_gradients: &self.hat_gradients }
+        FaceData {
+            faces: &self.pattern.panel_faces,
+            areas: &self.panel_areas,
+            hat_gradients: &self.panel_hat_gradients,
+        }
     }
 
     /// Builds the operators of `edge_lengths` on `faces` (described by `topology`) and factors
@@ -152,6 +190,10 @@ impl Operators {
             .refactor(&poisson_values)
             .map_err(|error| HeatError::Factorization { system: HeatSystem::Poisson, error })?;
 
+        let panel_areas = pattern.panel_face_order.iter().map(|&f| areas[f as usize]).collect();
+        let panel_hat_gradients =
+            pattern.panel_face_order.iter().map(|&f| hat_gradients[f as usize]).collect();
+
         Ok(Self {
             num_vertices,
             num_input_edges: topology.num_edges(),
@@ -159,7 +201,8 @@ impl Operators {
             corner_lengths,
             delaunay,
             areas,
-            hat_gradients,
+            panel_areas,
+            panel_hat_gradients,
             mass,
             stiffness,
             mean_edge_length,
@@ -274,11 +317,12 @@ mod tests {
         let (poisson_bar, heat_bar, face_bars) = bars;
         let mut total: f64 = poisson.iter().zip(poisson_bar).map(|(a, b)| a * b).sum::<f64>()
             + heat.iter().zip(heat_bar).map(|(a, b)| a * b).sum::<f64>();
+        let hat_gradients = face_hat_gradients(&operators.corner_lengths);
         for f in 0..faces.len() {
             total += operators.areas[f] * face_bars.areas[f];
             for c in 0..3 {
                 for k in 0..2 {
-                    total += operators.hat_gradients[f][c][k] * face_bars.hat_gradients[f][c][k];
+                    total += hat_gradients[f][c][k] * face_bars.hat_gradients[f][c][k];
                 }
             }
         }

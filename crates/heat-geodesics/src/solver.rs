@@ -304,25 +304,35 @@ fn forward_panel(
 ) -> Result<(), HeatError> {
     let n = operators.num_vertices;
     let width = blocks * LANES;
+    // Panels hold vertex v in row inverse[v], the factorizations' own order.
+    let inverse = &operators.pattern.inverse;
     // === Solve heat: U = H⁻¹ E, E = the sources' columns of the identity.
     heat.fill([0.0; LANES]);
     for (column, &s) in sources.iter().enumerate() {
         let (b, l) = lane_of(column);
-        heat[s as usize * blocks + b][l] = 1.0;
+        heat[inverse[s as usize] * blocks + b][l] = 1.0;
     }
-    operators.pattern.heat.solve_in_place(heat.as_flattened_mut(), width);
+    operators.pattern.heat.solve_permuted_in_place(heat.as_flattened_mut(), width);
     // === Normalize the gradient and take the divergence: B = −Gᵀ W Y.
     normalized_gradient_divergence(operators.face_data(), epsilon, blocks, heat, poisson);
     // === Integrate: Φ = P⁻¹ B.
-    operators.pattern.poisson.solve_in_place(poisson.as_flattened_mut(), width);
-    // === Shift: D_{:,s} = Φ_{:,s} − Φ_{s,s}.
-    for (column, &s) in sources.iter().enumerate() {
-        let (b, l) = lane_of(column);
-        let at_source = poisson[s as usize * blocks + b][l];
-        let row = &mut out[column * n..(column + 1) * n];
-        for (v, d) in row.iter_mut().enumerate() {
-            *d = poisson[v * blocks + b][l] - at_source;
+    operators.pattern.poisson.solve_permuted_in_place(poisson.as_flattened_mut(), width);
+    // === Shift: D_{:,s} = Φ_{:,s} − Φ_{s,s}, one panel row (vertex) at a time.
+    let at_source: Vec<f64> = (sources.iter().enumerate())
+        .map(|(column, &s)| {
+            let (b, l) = lane_of(column);
+            poisson[inverse[s as usize] * blocks + b][l]
+        })
+        .collect();
+    for (v, &row) in inverse.iter().enumerate() {
+        let panel_row = &poisson[row * blocks..(row + 1) * blocks];
+        for (column, &shift) in at_source.iter().enumerate() {
+            let (b, l) = lane_of(column);
+            out[column * n + v] = panel_row[b][l] - shift;
         }
+    }
+    for (column, &s) in sources.iter().enumerate() {
+        let row = &out[column * n..(column + 1) * n];
         if let Some(v) = row.iter().position(|d| !d.is_finite()) {
             return Err(HeatError::NonFiniteResult {
                 quantity: "distance",
@@ -444,8 +454,9 @@ impl HeatState {
             })
         };
         // === Geometry: matrix and face bars → edge lengths → positions.
+        let face_bars = sums.faces.unordered(&operators.pattern.panel_face_order);
         let edge_lengths_bar =
-            operators.vjp(&self.options, &sums.poisson_bar, &sums.heat_bar, &sums.faces);
+            operators.vjp(&self.options, &sums.poisson_bar, &sums.heat_bar, &face_bars);
         if let Some(e) = edge_lengths_bar.iter().position(|v| !v.is_finite()) {
             return Err(HeatError::NonFiniteResult {
                 quantity: "edge length gradient",
@@ -481,21 +492,28 @@ impl HeatState {
         let n = operators.num_vertices;
         let width = blocks * LANES;
         let assembly = &operators.pattern.assembly;
+        // Panels hold vertex v in row inverse[v], the factorizations' own order.
+        let inverse = &operators.pattern.inverse;
         // === Shift: Φ̄ = D̄, then Φ̄_{s,s} −= Σ_v D̄_{v,s}.
         first.fill([0.0; LANES]);
+        for (v, &row) in inverse.iter().enumerate() {
+            let panel_row = &mut first[row * blocks..(row + 1) * blocks];
+            for column in 0..sources.len() {
+                let (b, l) = lane_of(column);
+                panel_row[b][l] = distances_bar[column * n + v];
+            }
+        }
         for (column, &s) in sources.iter().enumerate() {
             let (b, l) = lane_of(column);
             let row = &distances_bar[column * n..(column + 1) * n];
-            for (v, &d) in row.iter().enumerate() {
-                first[v * blocks + b][l] = d;
-            }
-            first[s as usize * blocks + b][l] -= row.iter().sum::<f64>();
+            first[inverse[s as usize] * blocks + b][l] -= row.iter().sum::<f64>();
         }
         // === Integrate: B̄ = P⁻¹ Φ̄ (P symmetric), P̄ = −B̄ Φᵀ on P's pattern.
-        operators.pattern.poisson.solve_in_place(first.as_flattened_mut(), width);
+        operators.pattern.poisson.solve_permuted_in_place(first.as_flattened_mut(), width);
         accumulate_outer_product_on_pattern(
             assembly.col_offsets(),
             assembly.row_indices(),
+            inverse,
             blocks,
             first,
             poisson,
@@ -513,10 +531,11 @@ impl HeatState {
             &mut sums.faces,
         );
         // === Heat: Z = H⁻¹ Ū, H̄ = −Z Uᵀ on H's pattern.
-        operators.pattern.heat.solve_in_place(second.as_flattened_mut(), width);
+        operators.pattern.heat.solve_permuted_in_place(second.as_flattened_mut(), width);
         accumulate_outer_product_on_pattern(
             assembly.col_offsets(),
             assembly.row_indices(),
+            inverse,
             blocks,
             second,
             heat,

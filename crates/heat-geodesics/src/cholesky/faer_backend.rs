@@ -114,6 +114,16 @@ impl FaerCholesky {
         }
     }
 
+    fn panel_factor(&self) -> PanelFactor<'_> {
+        PanelFactor {
+            col_offsets: &self.analysis.factor_col_offsets,
+            row_indices: &self.analysis.factor_row_indices,
+            values: &self.factor_values,
+            inverse_diagonal: &self.inverse_diagonal,
+            forward: &self.analysis.forward,
+        }
+    }
+
     /// Number of stored entries of the factor L (its fill).
     pub fn factor_nonzeros(&self) -> usize {
         self.analysis.factor_row_indices.len()
@@ -181,14 +191,18 @@ impl SpdFactorization for FaerCholesky {
         let n = self.num_rows();
         assert!(self.factored, "solve before a successful numeric factorization");
         assert_eq!(block.len(), n * width, "block must hold num_rows × width values");
-        let factor = PanelFactor {
-            col_offsets: &self.analysis.factor_col_offsets,
-            row_indices: &self.analysis.factor_row_indices,
-            values: &self.factor_values,
-            inverse_diagonal: &self.inverse_diagonal,
-            forward: &self.analysis.forward,
-        };
-        panel_kernel::solve_block(&factor, block, width);
+        panel_kernel::solve_block(&self.panel_factor(), block, width);
+    }
+
+    fn ordering(&self) -> Option<&[usize]> {
+        Some(&self.analysis.forward)
+    }
+
+    fn solve_permuted_in_place(&self, block: &mut [f64], width: usize) {
+        let n = self.num_rows();
+        assert!(self.factored, "solve before a successful numeric factorization");
+        assert_eq!(block.len(), n * width, "block must hold num_rows × width values");
+        panel_kernel::solve_permuted_block(&self.panel_factor(), block, width);
     }
 
     fn fresh(&self) -> Box<dyn SpdFactorization> {

@@ -92,6 +92,23 @@ pub trait SpdFactorization: Send + Sync + fmt::Debug {
     /// `num_rows() * width`.
     fn solve_in_place(&self, block: &mut [f64], width: usize);
 
+    /// The row order of [`SpdFactorization::solve_permuted_in_place`], `ordering[new] = old`
+    /// (the fill-reducing permutation); `None` for the identity. Factorizations made by
+    /// [`SpdFactorization::fresh`] share it.
+    fn ordering(&self) -> Option<&[usize]> {
+        None
+    }
+
+    /// [`SpdFactorization::solve_in_place`] on a block whose rows are in
+    /// [`SpdFactorization::ordering`]'s order (row `new` holds unknown `ordering[new]`), which
+    /// spares the backend permuting the block on every call.
+    ///
+    /// # Panics
+    /// As [`SpdFactorization::solve_in_place`].
+    fn solve_permuted_in_place(&self, block: &mut [f64], width: usize) {
+        self.solve_in_place(block, width);
+    }
+
     /// A factorization of the same pattern that shares this one's symbolic analysis and has
     /// no numeric values yet (cheap: no reordering is redone).
     fn fresh(&self) -> Box<dyn SpdFactorization>;

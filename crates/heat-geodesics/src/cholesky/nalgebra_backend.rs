@@ -127,6 +127,26 @@ impl SpdFactorization for NalgebraCholesky {
         }
     }
 
+    fn ordering(&self) -> Option<&[usize]> {
+        Some(&self.analysis.forward)
+    }
+
+    fn solve_permuted_in_place(&self, block: &mut [f64], width: usize) {
+        let n = self.num_rows();
+        let factor = self.factor.as_ref().expect("solve before a successful numeric factorization");
+        assert_eq!(block.len(), n * width, "block must hold num_rows × width values");
+        let mut column = vec![0.0; n];
+        for c in 0..width {
+            for (new, value) in column.iter_mut().enumerate() {
+                *value = block[new * width + c];
+            }
+            factor.solve_mut(DMatrixViewMut::from_slice(&mut column, n, 1));
+            for (new, &value) in column.iter().enumerate() {
+                block[new * width + c] = value;
+            }
+        }
+    }
+
     fn fresh(&self) -> Box<dyn SpdFactorization> {
         Box::new(Self::from_analysis(Arc::clone(&self.analysis)))
     }

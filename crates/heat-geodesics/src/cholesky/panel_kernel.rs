@@ -26,9 +26,12 @@ pub(crate) struct PanelFactor<'a> {
 thread_local! {
     /// Permuted panel of the current thread, reused across calls to avoid page faults.
     static PANEL: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
+    /// One panel of columns copied out of a permuted block of unusual width.
+    static PERMUTED_PANEL: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
 }
 
-/// `X ← A⁻¹ X` for the row-major `n × width` block `X` (unpermuted rows).
+/// `X ← A⁻¹ X` for the row-major `n × width` block `X` (unpermuted rows): the rows are
+/// gathered into the factor's order, solved by [`solve_permuted_block`], and scattered back.
 pub(crate) fn solve_block(factor: &PanelFactor<'_>, block: &mut [f64], width: usize) {
     let n = factor.forward.len();
     assert_eq!(block.len(), n * width);
@@ -37,10 +40,37 @@ pub(crate) fn solve_block(factor: &PanelFactor<'_>, block: &mut [f64], width: us
     }
     PANEL.with(|panel| {
         let mut panel = panel.borrow_mut();
+        panel.clear();
+        panel.resize(n * width, 0.0);
+        gather(factor.forward, block, width, &mut panel);
+        solve_permuted_block(factor, &mut panel, width);
+        scatter(factor.forward, &panel, width, block);
+    });
+}
+
+/// `X ← A⁻¹ X` for the row-major `n × width` block `X` whose rows are already in the factor's
+/// order (row `new` holds unknown `forward[new]`): no gather or scatter where `width` is one of
+/// the kernel's panel widths, else each panel of columns is copied out and back.
+pub(crate) fn solve_permuted_block(factor: &PanelFactor<'_>, block: &mut [f64], width: usize) {
+    let n = factor.forward.len();
+    assert_eq!(block.len(), n * width);
+    if n == 0 || width == 0 {
+        return;
+    }
+    match width {
+        32 => return solve_panel::<32>(factor, block.as_chunks_mut::<32>().0),
+        16 => return solve_panel::<16>(factor, block.as_chunks_mut::<16>().0),
+        8 => return solve_panel::<8>(factor, block.as_chunks_mut::<8>().0),
+        4 => return solve_panel::<4>(factor, block.as_chunks_mut::<4>().0),
+        1 => return solve_panel::<1>(factor, block.as_chunks_mut::<1>().0),
+        _ => {}
+    }
+    PERMUTED_PANEL.with(|panel| {
+        let mut panel = panel.borrow_mut();
         let mut first = 0;
         while first < width {
             let remaining = width - first;
-            // The widest panel that is not mostly padding.
+            // The widest panel that fits in the remaining columns.
             let lanes = match remaining {
                 32.. => 32,
                 16.. => 16,
@@ -48,10 +78,11 @@ pub(crate) fn solve_block(factor: &PanelFactor<'_>, block: &mut [f64], width: us
                 4.. => 4,
                 _ => 1,
             };
-            let used = lanes.min(remaining);
             panel.clear();
             panel.resize(n * lanes, 0.0);
-            gather(factor.forward, block, width, first, used, lanes, &mut panel);
+            for (row, target) in panel.chunks_exact_mut(lanes).enumerate() {
+                target.copy_from_slice(&block[row * width + first..row * width + first + lanes]);
+            }
             match lanes {
                 32 => solve_panel::<32>(factor, panel.as_chunks_mut::<32>().0),
                 16 => solve_panel::<16>(factor, panel.as_chunks_mut::<16>().0),
@@ -59,41 +90,27 @@ pub(crate) fn solve_block(factor: &PanelFactor<'_>, block: &mut [f64], width: us
                 4 => solve_panel::<4>(factor, panel.as_chunks_mut::<4>().0),
                 _ => solve_panel::<1>(factor, panel.as_chunks_mut::<1>().0),
             }
-            scatter(factor.forward, &panel, lanes, first, used, width, block);
-            first += used;
+            for (row, source) in panel.chunks_exact(lanes).enumerate() {
+                block[row * width + first..row * width + first + lanes].copy_from_slice(source);
+            }
+            first += lanes;
         }
     });
 }
 
-/// `panel[new][c] = block[forward[new]][first + c]`, padding lanes past `used` with zeros.
-fn gather(
-    forward: &[usize],
-    block: &[f64],
-    width: usize,
-    first: usize,
-    used: usize,
-    lanes: usize,
-    panel: &mut [f64],
-) {
+/// `panel[new] = block[forward[new]]`, rows of `width` values.
+fn gather(forward: &[usize], block: &[f64], width: usize, panel: &mut [f64]) {
     for (new, &old) in forward.iter().enumerate() {
-        let source = &block[old * width + first..old * width + first + used];
-        panel[new * lanes..new * lanes + used].copy_from_slice(source);
+        panel[new * width..(new + 1) * width]
+            .copy_from_slice(&block[old * width..(old + 1) * width]);
     }
 }
 
-/// Inverse of [`gather`] on the used lanes.
-fn scatter(
-    forward: &[usize],
-    panel: &[f64],
-    lanes: usize,
-    first: usize,
-    used: usize,
-    width: usize,
-    block: &mut [f64],
-) {
+/// Inverse of [`gather`].
+fn scatter(forward: &[usize], panel: &[f64], width: usize, block: &mut [f64]) {
     for (new, &old) in forward.iter().enumerate() {
-        block[old * width + first..old * width + first + used]
-            .copy_from_slice(&panel[new * lanes..new * lanes + used]);
+        block[old * width..(old + 1) * width]
+            .copy_from_slice(&panel[new * width..(new + 1) * width]);
     }
 }
 

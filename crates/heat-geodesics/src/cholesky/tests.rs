@@ -40,6 +40,37 @@ fn both_backends_solve_every_panel_width() {
 }
 
 #[test]
+fn permuted_solves_equal_the_unpermuted_ones() {
+    // The permuted entry point runs the same kernel on rows already in the factor's order, so
+    // it must give bit-identical values once the rows are put back.
+    let matrix = grid_laplacian(11, 9, 1e-2, 5);
+    let n = matrix.num_rows;
+    for width in [1, 3, 4, 8, 16, 32, 40, 70] {
+        let b = random_block(n, width, 100 + width as u64);
+        for backend in [CholeskyBackend::Faer, CholeskyBackend::NalgebraSparse] {
+            let mut factorization = backend.analyze(matrix.pattern()).unwrap();
+            factorization.refactor(&matrix.values).unwrap();
+            let mut x = b.clone();
+            factorization.solve_in_place(&mut x, width);
+            let forward: Vec<usize> =
+                factorization.ordering().map_or_else(|| (0..n).collect(), <[usize]>::to_vec);
+            let mut permuted: Vec<f64> = forward
+                .iter()
+                .flat_map(|&old| b[old * width..(old + 1) * width].to_vec())
+                .collect();
+            factorization.solve_permuted_in_place(&mut permuted, width);
+            for (new, &old) in forward.iter().enumerate() {
+                assert_eq!(
+                    permuted[new * width..(new + 1) * width],
+                    x[old * width..(old + 1) * width],
+                    "{backend:?} width {width} row {old}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn backends_and_faer_stock_solve_agree() {
     let matrix = grid_laplacian(20, 23, 1e-2, 3);
     let width = 37;
