@@ -29,6 +29,8 @@ pub struct HeatGeodesicSolver {
     topology: Arc<EdgeTopology>,
     options: HeatOptions,
     pool: Option<Arc<rayon::ThreadPool>>,
+    /// Heat and Poisson panel buffers handed back by dropped [`HeatState`]s.
+    recycled: Arc<RecycledPanels>,
     /// Operators of the last geometry (for [`HeatGeodesicSolver::solve`]) and their pattern.
     current: Option<Arc<Operators>>,
 }
@@ -71,6 +73,7 @@ impl HeatGeodesicSolver {
             topology: Arc::new(topology),
             options,
             pool,
+            recycled: Arc::default(),
             current: None,
         })
     }
@@ -147,7 +150,7 @@ impl HeatGeodesicSolver {
         let operators = self.current.as_ref().ok_or(HeatError::NotPrefactored)?;
         let sources = sources.resolve(operators.num_vertices)?;
         let (distances, _) =
-            run_forward(operators, &self.options, self.pool.as_deref(), sources, false)?;
+            run_forward(operators, &self.options, self.pool.as_deref(), sources, None)?;
         Ok(distances)
     }
 
@@ -172,8 +175,9 @@ impl HeatGeodesicSolver {
         self.prefactor(positions)?;
         let operators = Arc::clone(self.current.as_ref().expect("prefactor succeeded"));
         let resolved = sources.resolve(operators.num_vertices)?;
+        let kept = Some((self.recycled.take(), self.recycled.take()));
         let (distances, stored) =
-            run_forward(&operators, &self.options, self.pool.as_deref(), resolved.clone(), true)?;
+            run_forward(&operators, &self.options, self.pool.as_deref(), resolved.clone(), kept)?;
         let (heat, poisson) = stored.expect("forward keeps the panels");
         let state = HeatState {
             operators,
@@ -181,6 +185,7 @@ impl HeatGeodesicSolver {
             positions: positions.to_vec(),
             options: self.options.clone(),
             pool: self.pool.clone(),
+            recycled: Arc::clone(&self.recycled),
             sources: resolved,
             heat,
             poisson,
@@ -217,9 +222,50 @@ pub struct HeatState {
     positions: Vec<[f64; 3]>,
     options: HeatOptions,
     pool: Option<Arc<rayon::ThreadPool>>,
+    recycled: Arc<RecycledPanels>,
     sources: Vec<u32>,
     heat: Vec<Lane>,
     poisson: Vec<Lane>,
+}
+
+impl Drop for HeatState {
+    fn drop(&mut self) {
+        self.recycled.give(std::mem::take(&mut self.heat));
+        self.recycled.give(std::mem::take(&mut self.poisson));
+    }
+}
+
+/// Panel buffers of dropped [`HeatState`]s, reused by the next forward pass: all-pairs panels
+/// are tens of megabytes, which the allocator maps fresh (and the kernel zeroes page by page)
+/// on every allocation. Holds at most one state's pair.
+#[derive(Default)]
+struct RecycledPanels(std::sync::Mutex<Vec<Vec<Lane>>>);
+
+impl RecycledPanels {
+    /// Keeps at most two buffers.
+    const CAPACITY: usize = 2;
+
+    fn take(&self) -> Vec<Lane> {
+        self.0.lock().map(|mut buffers| buffers.pop()).ok().flatten().unwrap_or_default()
+    }
+
+    fn give(&self, buffer: Vec<Lane>) {
+        if buffer.capacity() == 0 {
+            return;
+        }
+        if let Ok(mut buffers) = self.0.lock()
+            && buffers.len() < Self::CAPACITY
+        {
+            buffers.push(buffer);
+        }
+    }
+}
+
+impl std::fmt::Debug for RecycledPanels {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let held = self.0.lock().map_or(0, |buffers| buffers.len());
+        f.debug_struct("RecycledPanels").field("buffers", &held).finish()
+    }
 }
 
 /// Columns per panel and lane blocks per panel row for `k` sources.
@@ -242,19 +288,20 @@ fn lane_of(column: usize) -> (usize, usize) {
 
 type StoredPanels = Option<(Vec<Lane>, Vec<Lane>)>;
 
-/// Forward over all panels; with `keep`, also returns the `U` and `Φ` panels.
+/// Forward over all panels; with `keep` (two buffers to reuse, any contents), also returns the
+/// `U` and `Φ` panels in them.
 fn run_forward(
     operators: &Operators,
     options: &HeatOptions,
     pool: Option<&rayon::ThreadPool>,
     sources: Vec<u32>,
-    keep: bool,
+    keep: StoredPanels,
 ) -> Result<(DistanceMatrix, StoredPanels), HeatError> {
     let n = operators.num_vertices;
     let k = sources.len();
     let mut values = vec![0.0; n * k];
     if k == 0 {
-        let empty = keep.then(|| (Vec::new(), Vec::new()));
+        let empty = keep.map(|_| (Vec::new(), Vec::new()));
         return Ok((DistanceMatrix { sources, num_vertices: n, values }, empty));
     }
     let (columns, blocks) = panel_shape(options, k);
@@ -265,9 +312,10 @@ fn run_forward(
         forward_panel(operators, options.epsilon, blocks, panel_sources, heat, poisson, out)
     };
     let stored = install(pool, || -> Result<StoredPanels, HeatError> {
-        if keep {
-            let mut heat = vec![[0.0; LANES]; panel_len * num_panels];
-            let mut poisson = vec![[0.0; LANES]; panel_len * num_panels];
+        if let Some((mut heat, mut poisson)) = keep {
+            // Every panel is overwritten (heat zeroed then solved, Φ accumulated from zero).
+            heat.resize(panel_len * num_panels, [0.0; LANES]);
+            poisson.resize(panel_len * num_panels, [0.0; LANES]);
             heat.par_chunks_mut(panel_len)
                 .zip(poisson.par_chunks_mut(panel_len))
                 .zip(values.par_chunks_mut(columns * n))
@@ -541,5 +589,73 @@ impl HeatState {
             heat,
             &mut sums.heat_bar,
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An octahedron with vertex `v` pushed out by `1 + 0.1·v·scale` (not symmetric).
+    fn octahedron(scale: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+        let directions =
+            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mut positions: Vec<[f64; 3]> = directions
+            .iter()
+            .chain(&[[0.0, 0.0, -1.0]])
+            .enumerate()
+            .map(|(v, d)| d.map(|c| c * (1.0 + 0.1 * v as f64 * scale)))
+            .collect();
+        positions[4][0] += 0.05 * scale;
+        let faces = vec![
+            [0, 1, 4],
+            [1, 2, 4],
+            [2, 3, 4],
+            [3, 0, 4],
+            [1, 0, 5],
+            [2, 1, 5],
+            [3, 2, 5],
+            [0, 3, 5],
+        ];
+        (positions, faces)
+    }
+
+    /// Forward + VJP with `solver`, bits of the distances and the position gradient.
+    fn run(
+        solver: &mut HeatGeodesicSolver,
+        positions: &[[f64; 3]],
+        sources: &Sources,
+    ) -> (Vec<u64>, Vec<u64>) {
+        let (distances, state) = solver.forward(positions, sources).unwrap();
+        let bar: Vec<f64> = (0..distances.values.len()).map(|i| 0.3 + (i % 5) as f64).collect();
+        let gradient = state.vjp(&bar).unwrap();
+        let bits = |values: &mut dyn Iterator<Item = f64>| values.map(f64::to_bits).collect();
+        (
+            bits(&mut distances.values.iter().copied()),
+            bits(&mut gradient.positions.iter().flatten().copied()),
+        )
+    }
+
+    #[test]
+    fn recycled_panels_give_the_same_bits_as_fresh_ones() {
+        let (first, faces) = octahedron(1.0);
+        let (second, _) = octahedron(2.0);
+        let options = HeatOptions { chunk_columns: 3, ..Default::default() };
+        let mut reused = HeatGeodesicSolver::new(6, &faces, options.clone()).unwrap();
+        let calls = [
+            (&first, Sources::All),
+            (&second, Sources::Vertices(vec![4, 1])),
+            (&second, Sources::All),
+            (&first, Sources::Vertices(vec![0, 1, 2, 3, 5])),
+        ];
+        for (positions, sources) in calls {
+            let mut fresh = HeatGeodesicSolver::new(6, &faces, options.clone()).unwrap();
+            let expected = run(&mut fresh, positions, &sources);
+            assert_eq!(run(&mut reused, positions, &sources), expected, "{sources:?}");
+            // A state still alive while the next forward runs takes no recycled buffer.
+            let (_, held) = reused.forward(positions, &sources).unwrap();
+            assert_eq!(run(&mut reused, positions, &sources), expected, "{sources:?}, held");
+            drop(held);
+        }
     }
 }
