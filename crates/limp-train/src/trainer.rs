@@ -450,7 +450,7 @@ impl Trainer {
             );
         }
         self.model.set_mode(Mode::Train);
-        let mut consecutive_bad = 0usize;
+        let mut bad_steps = BadSteps { limit: self.config.max_consecutive_skips, consecutive: 0 };
         let mut attempt = 0u64;
         let mut dirty_since_checkpoint = false;
         while self.model.step() < total {
@@ -463,19 +463,14 @@ impl Trainer {
                 return Ok(TrainOutcome::Interrupted { steps: self.model.step() });
             }
             let (log, advanced) = self.step_once(attempt);
-            match &log.problem {
-                Some(problem) => {
-                    consecutive_bad += 1;
-                    if consecutive_bad >= self.config.max_consecutive_skips {
-                        return Err(TrainError::TooManySkips {
-                            step: self.model.step(),
-                            count: consecutive_bad,
-                            last: problem.clone(),
-                            checkpoint: self.paths.checkpoint(),
-                        });
-                    }
-                }
-                None => consecutive_bad = 0,
+            if let Err((count, last)) = bad_steps.record(log.problem.as_deref()) {
+                observer.step(&log);
+                return Err(TrainError::TooManySkips {
+                    step: self.model.step(),
+                    count,
+                    last,
+                    checkpoint: self.paths.checkpoint(),
+                });
             }
             observer.step(&log);
             if !advanced {
@@ -753,6 +748,34 @@ impl Trainer {
     }
 }
 
+/// Counts consecutive steps that skipped a term or failed; reaching the limit is an error.
+#[derive(Debug)]
+struct BadSteps {
+    limit: usize,
+    consecutive: usize,
+}
+
+impl BadSteps {
+    /// Records one step (`problem` is `None` for a clean step); `Err((count, last problem))`
+    /// when this bad step reaches the limit.
+    fn record(&mut self, problem: Option<&str>) -> Result<(), (usize, String)> {
+        match problem {
+            None => {
+                self.consecutive = 0;
+                Ok(())
+            }
+            Some(problem) => {
+                self.consecutive += 1;
+                if self.consecutive >= self.limit {
+                    Err((self.consecutive, problem.to_string()))
+                } else {
+                    Ok(())
+                }
+            }
+        }
+    }
+}
+
 fn pair_sampler(data: &TrainingSet, seed: u64) -> PairSampler {
     PairSampler::new(
         data.shapes.iter().enumerate().map(|(i, s)| (i, s.style.clone(), s.pose.clone())),
@@ -785,4 +808,30 @@ pub fn read_metrics(path: &Path) -> Result<Vec<StepLog>, TrainError> {
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_steps_stop_only_when_consecutive() {
+        let mut guard = BadSteps { limit: 3, consecutive: 0 };
+        assert!(guard.record(Some("a")).is_ok());
+        assert!(guard.record(Some("b")).is_ok());
+        assert!(guard.record(None).is_ok(), "a clean step resets the count");
+        assert!(guard.record(Some("c")).is_ok());
+        assert!(guard.record(Some("d")).is_ok());
+        assert_eq!(guard.record(Some("e")), Err((3, "e".to_string())));
+    }
+
+    #[test]
+    fn step_seeds_are_distinct_per_step_and_stream() {
+        let seeds: std::collections::BTreeSet<u64> = (0..100)
+            .flat_map(|step| (0..3).map(move |stream| step_seed(5, step, stream)))
+            .collect();
+        assert_eq!(seeds.len(), 300);
+        assert_eq!(step_seed(5, 7, 1), step_seed(5, 7, 1));
+        assert_ne!(step_seed(5, 7, 1), step_seed(6, 7, 1));
+    }
 }
