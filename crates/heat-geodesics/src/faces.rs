@@ -247,13 +247,14 @@ fn divergence_vjp_body(
 }
 
 multiversioned! {
-    /// `bar[slot(i, j)] −= Σ_columns left[i] · right[j]` over the slots of a CSC pattern: the
-    /// restriction of `−L Rᵀ` to the pattern (the matrix bar of a solve `X = A⁻¹ B` is
-    /// `−B̄_solved Xᵀ`). Vertex `v` of the pattern is row `inverse[v]` of the panels.
+    /// `bar[slot] −= Σ_columns left[i] · right[j]` over the entries of a pattern given by panel
+    /// columns: entry `e` of panel column `j` (`col_offsets[j]..col_offsets[j + 1]`) is panel
+    /// row `rows[e]`, stored at `slots[e]` of `bar`. That is the restriction of `−L Rᵀ` to the
+    /// pattern (the matrix bar of a solve `X = A⁻¹ B` is `−B̄_solved Xᵀ`).
     pub(crate) fn accumulate_outer_product_on_pattern(
     col_offsets: &[usize],
-    row_indices: &[usize],
-    inverse: &[usize],
+    rows: &[u32],
+    slots: &[u32],
     blocks: usize,
     left: &[Lane],
     right: &[Lane],
@@ -264,17 +265,17 @@ multiversioned! {
 #[inline(always)]
 fn outer_product_body(
     col_offsets: &[usize],
-    row_indices: &[usize],
-    inverse: &[usize],
+    rows: &[u32],
+    slots: &[u32],
     blocks: usize,
     left: &[Lane],
     right: &[Lane],
     bar: &mut [f64],
 ) {
     for j in 0..col_offsets.len() - 1 {
-        let right_row = &right[inverse[j] * blocks..(inverse[j] + 1) * blocks];
-        for slot in col_offsets[j]..col_offsets[j + 1] {
-            let i = inverse[row_indices[slot]];
+        let right_row = &right[j * blocks..(j + 1) * blocks];
+        for entry in col_offsets[j]..col_offsets[j + 1] {
+            let i = rows[entry] as usize;
             let left_row = &left[i * blocks..(i + 1) * blocks];
             let mut sum = [0.0; LANES];
             for (l, r) in left_row.iter().zip(right_row) {
@@ -282,7 +283,7 @@ fn outer_product_body(
                     sum[k] += l[k] * r[k];
                 }
             }
-            bar[slot] -= sum.iter().sum::<f64>();
+            bar[slots[entry] as usize] -= sum.iter().sum::<f64>();
         }
     }
 }
@@ -431,8 +432,8 @@ mod tests {
         let mut bar = vec![0.0; matrix.values.len()];
         accumulate_outer_product_on_pattern(
             &matrix.col_offsets,
-            &matrix.row_indices,
-            &(0..n).collect::<Vec<_>>(),
+            &matrix.row_indices.iter().map(|&i| i as u32).collect::<Vec<_>>(),
+            &(0..matrix.row_indices.len() as u32).collect::<Vec<_>>(),
             1,
             &y,
             &x,

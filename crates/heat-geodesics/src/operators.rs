@@ -31,6 +31,12 @@ pub(crate) struct PatternCache {
     pub panel_face_order: Arc<[u32]>,
     /// `faces` in that order, renumbered into the panels' rows (`inverse[v]` for each corner).
     pub panel_faces: Arc<[[u32; 3]]>,
+    /// The pattern by panel columns (`inverse[j]` in order): offsets, panel rows and slots of
+    /// the entries (for the outer products of the backward, which then sweep panel rows in
+    /// order).
+    pub panel_col_offsets: Arc<[usize]>,
+    pub panel_rows: Arc<[u32]>,
+    pub panel_slots: Arc<[u32]>,
 }
 
 impl PatternCache {
@@ -61,6 +67,19 @@ impl PatternCache {
         let mut panel_face_order: Vec<u32> = (0..faces.len() as u32).collect();
         panel_face_order.sort_by_key(|&f| renumbered[f as usize].iter().min().copied());
         let panel_faces = panel_face_order.iter().map(|&f| renumbered[f as usize]).collect();
+        let (col_offsets, row_indices) = (assembly.col_offsets(), assembly.row_indices());
+        let mut forward = vec![0; num_vertices];
+        inverse.iter().enumerate().for_each(|(old, &new)| forward[new] = old);
+        let mut panel_col_offsets = Vec::with_capacity(num_vertices + 1);
+        let (mut panel_rows, mut panel_slots) = (Vec::new(), Vec::new());
+        panel_col_offsets.push(0);
+        for &old in &forward {
+            for slot in col_offsets[old]..col_offsets[old + 1] {
+                panel_rows.push(inverse[row_indices[slot]] as u32);
+                panel_slots.push(slot as u32);
+            }
+            panel_col_offsets.push(panel_rows.len());
+        }
         Ok(Self {
             faces: faces.to_vec(),
             assembly: Arc::new(assembly),
@@ -69,6 +88,9 @@ impl PatternCache {
             inverse: inverse.into(),
             panel_face_order: panel_face_order.into(),
             panel_faces,
+            panel_col_offsets: panel_col_offsets.into(),
+            panel_rows: panel_rows.into(),
+            panel_slots: panel_slots.into(),
         })
     }
 
@@ -82,6 +104,9 @@ impl PatternCache {
             poisson: self.poisson.fresh(),
             inverse: Arc::clone(&self.inverse),
             panel_face_order: Arc::clone(&self.panel_face_order),
+            panel_col_offsets: Arc::clone(&self.panel_col_offsets),
+            panel_rows: Arc::clone(&self.panel_rows),
+            panel_slots: Arc::clone(&self.panel_slots),
             panel_faces: Arc::clone(&self.panel_faces),
         }
     }

@@ -539,7 +539,6 @@ impl HeatState {
         let operators = &*self.operators;
         let n = operators.num_vertices;
         let width = blocks * LANES;
-        let assembly = &operators.pattern.assembly;
         // Panels hold vertex v in row inverse[v], the factorizations' own order.
         let inverse = &operators.pattern.inverse;
         // === Shift: Φ̄ = D̄, then Φ̄_{s,s} −= Σ_v D̄_{v,s}.
@@ -559,9 +558,9 @@ impl HeatState {
         // === Integrate: B̄ = P⁻¹ Φ̄ (P symmetric), P̄ = −B̄ Φᵀ on P's pattern.
         operators.pattern.poisson.solve_permuted_in_place(first.as_flattened_mut(), width);
         accumulate_outer_product_on_pattern(
-            assembly.col_offsets(),
-            assembly.row_indices(),
-            inverse,
+            &operators.pattern.panel_col_offsets,
+            &operators.pattern.panel_rows,
+            &operators.pattern.panel_slots,
             blocks,
             first,
             poisson,
@@ -581,9 +580,9 @@ impl HeatState {
         // === Heat: Z = H⁻¹ Ū, H̄ = −Z Uᵀ on H's pattern.
         operators.pattern.heat.solve_permuted_in_place(second.as_flattened_mut(), width);
         accumulate_outer_product_on_pattern(
-            assembly.col_offsets(),
-            assembly.row_indices(),
-            inverse,
+            &operators.pattern.panel_col_offsets,
+            &operators.pattern.panel_rows,
+            &operators.pattern.panel_slots,
             blocks,
             second,
             heat,
