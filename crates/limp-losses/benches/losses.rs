@@ -8,76 +8,13 @@ use limp_losses::{
     DistanceTarget, HeatGeodesicMetric, HeatGeodesicOptions, ShapeTargets, SourceSampling,
     TermOptions, interpolation_geodesic, interpolation_local_euclidean, reconstruction,
 };
-use std::collections::HashMap;
 use std::hint::black_box;
 
-/// A unit icosphere after `subdivisions` midpoint subdivisions, with seeded smooth bumps.
-fn bumpy_icosphere(
-    subdivisions: usize,
-    amplitude: f64,
-    seed: u64,
-) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-    let t = (1.0 + 5.0_f64.sqrt()) / 2.0;
-    let mut positions: Vec<[f64; 3]> = vec![
-        [-1.0, t, 0.0],
-        [1.0, t, 0.0],
-        [-1.0, -t, 0.0],
-        [1.0, -t, 0.0],
-        [0.0, -1.0, t],
-        [0.0, 1.0, t],
-        [0.0, -1.0, -t],
-        [0.0, 1.0, -t],
-        [t, 0.0, -1.0],
-        [t, 0.0, 1.0],
-        [-t, 0.0, -1.0],
-        [-t, 0.0, 1.0],
-    ];
-    let mut faces: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..subdivisions {
-        let mut midpoints: HashMap<(u32, u32), u32> = HashMap::new();
-        let mut next = Vec::with_capacity(faces.len() * 4);
-        for face in &faces {
-            let mut mid = [0u32; 3];
-            for c in 0..3 {
-                let (a, b) = (face[c], face[(c + 1) % 3]);
-                mid[c] = *midpoints.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                    let (pa, pb) = (positions[a as usize], positions[b as usize]);
-                    positions.push([
-                        (pa[0] + pb[0]) / 2.0,
-                        (pa[1] + pb[1]) / 2.0,
-                        (pa[2] + pb[2]) / 2.0,
-                    ]);
-                    (positions.len() - 1) as u32
-                });
-            }
-            next.push([face[0], mid[0], mid[2]]);
-            next.push([face[1], mid[1], mid[0]]);
-            next.push([face[2], mid[2], mid[1]]);
-            next.push([mid[0], mid[1], mid[2]]);
-        }
-        faces = next;
-    }
+/// The unit icosphere of `limp_mesh::generators` after `subdivisions` subdivisions, with
+/// seeded smooth bumps.
+fn bumpy_icosphere(subdivisions: u32, amplitude: f64, seed: u64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    let limp_mesh::TriMesh { mut positions, faces } =
+        limp_mesh::generators::icosphere(subdivisions);
     let mut generator = limp_losses::sampling::SplitMix64::new(seed);
     let mut uniform = |low: f64, high: f64| {
         low + (high - low) * (generator.next_u64() >> 11) as f64 / (1u64 << 53) as f64
