@@ -179,6 +179,7 @@ impl HeatGeodesicSolver {
         let (distances, stored) =
             run_forward(&operators, &self.options, self.pool.as_deref(), resolved.clone(), kept)?;
         let (heat, poisson) = stored.expect("forward keeps the panels");
+        let order = processing_order(&operators.pattern.inverse, &resolved);
         let state = HeatState {
             operators,
             topology: Arc::clone(&self.topology),
@@ -187,6 +188,7 @@ impl HeatGeodesicSolver {
             pool: self.pool.clone(),
             recycled: Arc::clone(&self.recycled),
             sources: resolved,
+            order,
             heat,
             poisson,
         };
@@ -224,6 +226,8 @@ pub struct HeatState {
     pool: Option<Arc<rayon::ThreadPool>>,
     recycled: Arc<RecycledPanels>,
     sources: Vec<u32>,
+    /// The panels' order of the sources ([`processing_order`]).
+    order: Vec<usize>,
     heat: Vec<Lane>,
     poisson: Vec<Lane>,
 }
@@ -281,6 +285,62 @@ fn install<R: Send>(pool: Option<&rayon::ThreadPool>, work: impl FnOnce() -> R +
     }
 }
 
+/// The order in which the panels take the sources, `order[position] = index into sources`:
+/// by the sources' rows in the factorizations' order, so that the sources of one panel sit in
+/// neighbouring rows and the sparse heat solve reaches few columns of the factor for them.
+fn processing_order(inverse: &[usize], sources: &[u32]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..sources.len()).collect();
+    order.sort_by_key(|&i| inverse[sources[i] as usize]);
+    order
+}
+
+/// Panel groups of the backward pass (the unit of its deterministic sums, see
+/// [`HeatState::vjp`]): enough for the work to spread over 16 workers, few enough that the
+/// groups' sums (`2·nnz + 7·#F` values each) stay small next to the panels.
+const BACKWARD_GROUPS: usize = 16;
+
+/// Runs `work(&mut state, item)` for every item on the workers of the current rayon pool,
+/// each worker with one `state` made by `init` (panel buffers, backward sums), and returns
+/// the workers' states.
+///
+/// Workers take the next item from a shared queue, so every worker of the pool takes part and
+/// a worker slowed by a busy core takes fewer items. (Splitting a parallel iterator with
+/// `with_min_len` to get one state per worker does not do this: rayon splits a piece only
+/// while `len / 2 ≥ min_len`, so 81 panels with a minimum of 41 ran on one thread.)
+fn on_workers<I, S>(
+    items: impl ExactSizeIterator<Item = I> + Send,
+    init: impl Fn() -> S + Sync,
+    work: impl Fn(&mut S, I) -> Result<(), HeatError> + Sync,
+) -> Result<Vec<S>, HeatError>
+where
+    I: Send,
+    S: Send,
+{
+    let workers = rayon::current_num_threads().min(items.len());
+    let queue = std::sync::Mutex::new(items);
+    let failed = std::sync::atomic::AtomicBool::new(false);
+    (0..workers)
+        .into_par_iter()
+        .map(|_| {
+            let mut state = init();
+            loop {
+                if failed.load(std::sync::atomic::Ordering::Relaxed) {
+                    break;
+                }
+                // A poisoned queue means another worker panicked; its panic propagates.
+                let Some(item) = queue.lock().ok().and_then(|mut items| items.next()) else {
+                    break;
+                };
+                if let Err(error) = work(&mut state, item) {
+                    failed.store(true, std::sync::atomic::Ordering::Relaxed);
+                    return Err(error);
+                }
+            }
+            Ok(state)
+        })
+        .collect()
+}
+
 /// Lane block and lane of panel column `column`.
 fn lane_of(column: usize) -> (usize, usize) {
     (column / LANES, column % LANES)
@@ -307,33 +367,40 @@ fn run_forward(
     let (columns, blocks) = panel_shape(options, k);
     let panel_len = n * blocks;
     let num_panels = k.div_ceil(columns);
-    let run_panel = |panel: usize, heat: &mut [Lane], poisson: &mut [Lane], out: &mut [f64]| {
-        let panel_sources = &sources[panel * columns..(panel * columns + columns).min(k)];
-        forward_panel(operators, options.epsilon, blocks, panel_sources, heat, poisson, out)
-    };
+    let order = processing_order(&operators.pattern.inverse, &sources);
+    let ordered_sources: Vec<u32> = order.iter().map(|&i| sources[i]).collect();
+    // The distance rows in the panels' order (disjoint borrows of `values`).
+    let mut rows: Vec<Option<&mut [f64]>> = values.chunks_mut(n).map(Some).collect();
+    let mut ordered_rows: Vec<&mut [f64]> =
+        order.iter().map(|&i| rows[i].take().expect("the order is a permutation")).collect();
+    let run_panel =
+        |panel: usize, heat: &mut [Lane], poisson: &mut [Lane], out: &mut [&mut [f64]]| {
+            let panel_sources =
+                &ordered_sources[panel * columns..(panel * columns + columns).min(k)];
+            forward_panel(operators, options.epsilon, blocks, panel_sources, heat, poisson, out)
+        };
     let stored = install(pool, || -> Result<StoredPanels, HeatError> {
         if let Some((mut heat, mut poisson)) = keep {
             // Every panel is overwritten (heat zeroed then solved, Φ accumulated from zero).
             heat.resize(panel_len * num_panels, [0.0; LANES]);
             poisson.resize(panel_len * num_panels, [0.0; LANES]);
-            heat.par_chunks_mut(panel_len)
-                .zip(poisson.par_chunks_mut(panel_len))
-                .zip(values.par_chunks_mut(columns * n))
-                .enumerate()
-                .try_for_each(|(p, ((h, q), out))| run_panel(p, h, q, out))?;
+            let panels = heat
+                .chunks_mut(panel_len)
+                .zip(poisson.chunks_mut(panel_len))
+                .zip(ordered_rows.chunks_mut(columns))
+                .enumerate();
+            on_workers(panels, || (), |(), (p, ((h, q), out))| run_panel(p, h, q, out))?;
             Ok(Some((heat, poisson)))
         } else {
-            values
-                .par_chunks_mut(columns * n)
-                .enumerate()
-                .with_min_len(num_panels.div_ceil(rayon::current_num_threads()))
-                .try_for_each_init(
-                    || (vec![[0.0; LANES]; panel_len], vec![[0.0; LANES]; panel_len]),
-                    |(h, q), (p, out)| run_panel(p, h, q, out),
-                )?;
+            on_workers(
+                ordered_rows.chunks_mut(columns).enumerate(),
+                || (vec![[0.0; LANES]; panel_len], vec![[0.0; LANES]; panel_len]),
+                |(h, q), (p, out)| run_panel(p, h, q, out),
+            )?;
             Ok(None)
         }
     })?;
+    drop(ordered_rows);
     if options.symmetrize {
         symmetrize_in_place(&mut values, n);
     }
@@ -348,19 +415,24 @@ fn forward_panel(
     sources: &[u32],
     heat: &mut [Lane],
     poisson: &mut [Lane],
-    out: &mut [f64],
+    out: &mut [&mut [f64]],
 ) -> Result<(), HeatError> {
-    let n = operators.num_vertices;
     let width = blocks * LANES;
     // Panels hold vertex v in row inverse[v], the factorizations' own order.
     let inverse = &operators.pattern.inverse;
     // === Solve heat: U = H⁻¹ E, E = the sources' columns of the identity.
+    // E is zero outside the sources' rows: the forward substitution reaches few columns.
     heat.fill([0.0; LANES]);
-    for (column, &s) in sources.iter().enumerate() {
+    let source_rows: Vec<usize> = sources.iter().map(|&s| inverse[s as usize]).collect();
+    for (column, &row) in source_rows.iter().enumerate() {
         let (b, l) = lane_of(column);
-        heat[inverse[s as usize] * blocks + b][l] = 1.0;
+        heat[row * blocks + b][l] = 1.0;
     }
-    operators.pattern.heat.solve_permuted_in_place(heat.as_flattened_mut(), width);
+    operators.pattern.heat.solve_permuted_sparse_in_place(
+        heat.as_flattened_mut(),
+        width,
+        &source_rows,
+    );
     // === Normalize the gradient and take the divergence: B = −Gᵀ W Y.
     normalized_gradient_divergence(operators.face_data(), epsilon, blocks, heat, poisson);
     // === Integrate: Φ = P⁻¹ B.
@@ -376,11 +448,10 @@ fn forward_panel(
         let panel_row = &poisson[row * blocks..(row + 1) * blocks];
         for (column, &shift) in at_source.iter().enumerate() {
             let (b, l) = lane_of(column);
-            out[column * n + v] = panel_row[b][l] - shift;
+            out[column][v] = panel_row[b][l] - shift;
         }
     }
-    for (column, &s) in sources.iter().enumerate() {
-        let row = &out[column * n..(column + 1) * n];
+    for (row, &s) in out.iter().zip(sources) {
         if let Some(v) = row.iter().position(|d| !d.is_finite()) {
             return Err(HeatError::NonFiniteResult {
                 quantity: "distance",
@@ -465,41 +536,47 @@ impl HeatState {
                 heat_bar: vec![0.0; num_slots],
                 faces: FaceBars::zeros(num_faces),
             };
-            install(self.pool.as_deref(), || {
-                distances_bar
-                    .par_chunks(columns * n)
-                    .zip(self.heat.par_chunks(panel_len))
-                    .zip(self.poisson.par_chunks(panel_len))
-                    .enumerate()
-                    // One accumulator per worker, not per work-stealing split: each holds
-                    // 2·nnz + 7·#F sums and two panels.
-                    .with_min_len(num_panels.div_ceil(rayon::current_num_threads()))
-                    .fold(
-                        || (zeros(), vec![[0.0; LANES]; panel_len], vec![[0.0; LANES]; panel_len]),
-                        |(mut sums, mut first, mut second), (p, ((bar, heat), poisson))| {
-                            let sources =
-                                &self.sources[p * columns..(p * columns + columns).min(k)];
+            // D̄'s rows and the sources in the panels' order.
+            let ordered_bar: Vec<&[f64]> =
+                self.order.iter().map(|&i| &distances_bar[i * n..(i + 1) * n]).collect();
+            let ordered_sources: Vec<u32> = self.order.iter().map(|&i| self.sources[i]).collect();
+            // The panels in a fixed number of contiguous groups, each with its own sums,
+            // added in group order: the gradient's bits depend neither on the scheduling nor
+            // on the number of threads (resumed training repeats an uninterrupted run).
+            let groups = num_panels.min(BACKWARD_GROUPS);
+            let group_panels = |g: usize| g * num_panels / groups..(g + 1) * num_panels / groups;
+            let workers = install(self.pool.as_deref(), || {
+                on_workers(
+                    0..groups,
+                    || (Vec::new(), vec![[0.0; LANES]; panel_len], vec![[0.0; LANES]; panel_len]),
+                    |(done, first, second), g| {
+                        let mut sums = zeros();
+                        for p in group_panels(g) {
+                            let panel = p * columns..(p * columns + columns).min(k);
+                            let heat = &self.heat[p * panel_len..(p + 1) * panel_len];
+                            let poisson = &self.poisson[p * panel_len..(p + 1) * panel_len];
+                            let (sources, bar) =
+                                (&ordered_sources[panel.clone()], &ordered_bar[panel]);
                             self.backward_panel(
-                                blocks,
-                                sources,
-                                bar,
-                                heat,
-                                poisson,
-                                &mut first,
-                                &mut second,
-                                &mut sums,
+                                blocks, sources, bar, heat, poisson, first, second, &mut sums,
                             );
-                            (sums, first, second)
-                        },
-                    )
-                    .map(|(sums, _, _)| sums)
-                    .reduce(zeros, |mut a, b| {
-                        a.poisson_bar.iter_mut().zip(&b.poisson_bar).for_each(|(x, y)| *x += y);
-                        a.heat_bar.iter_mut().zip(&b.heat_bar).for_each(|(x, y)| *x += y);
-                        a.faces.add(&b.faces);
-                        a
-                    })
-            })
+                        }
+                        done.push((g, sums));
+                        Ok(())
+                    },
+                )
+            })?;
+            let mut sums: Vec<(usize, BackwardSums)> =
+                workers.into_iter().flat_map(|(done, _, _)| done).collect();
+            sums.sort_by_key(|&(g, _)| g);
+            let mut sums = sums.into_iter().map(|(_, sums)| sums);
+            let mut total = sums.next().unwrap_or_else(zeros);
+            for group in sums {
+                total.poisson_bar.iter_mut().zip(&group.poisson_bar).for_each(|(x, y)| *x += y);
+                total.heat_bar.iter_mut().zip(&group.heat_bar).for_each(|(x, y)| *x += y);
+                total.faces.add(&group.faces);
+            }
+            total
         };
         // === Geometry: matrix and face bars → edge lengths → positions.
         let face_bars = sums.faces.unordered(&operators.pattern.panel_face_order);
@@ -529,7 +606,7 @@ impl HeatState {
         &self,
         blocks: usize,
         sources: &[u32],
-        distances_bar: &[f64],
+        distances_bar: &[&[f64]],
         heat: &[Lane],
         poisson: &[Lane],
         first: &mut [Lane],
@@ -537,7 +614,6 @@ impl HeatState {
         sums: &mut BackwardSums,
     ) {
         let operators = &*self.operators;
-        let n = operators.num_vertices;
         let width = blocks * LANES;
         // Panels hold vertex v in row inverse[v], the factorizations' own order.
         let inverse = &operators.pattern.inverse;
@@ -547,13 +623,12 @@ impl HeatState {
             let panel_row = &mut first[row * blocks..(row + 1) * blocks];
             for column in 0..sources.len() {
                 let (b, l) = lane_of(column);
-                panel_row[b][l] = distances_bar[column * n + v];
+                panel_row[b][l] = distances_bar[column][v];
             }
         }
         for (column, &s) in sources.iter().enumerate() {
             let (b, l) = lane_of(column);
-            let row = &distances_bar[column * n..(column + 1) * n];
-            first[inverse[s as usize] * blocks + b][l] -= row.iter().sum::<f64>();
+            first[inverse[s as usize] * blocks + b][l] -= distances_bar[column].iter().sum::<f64>();
         }
         // === Integrate: B̄ = P⁻¹ Φ̄ (P symmetric), P̄ = −B̄ Φᵀ on P's pattern.
         operators.pattern.poisson.solve_permuted_in_place(first.as_flattened_mut(), width);
@@ -633,6 +708,115 @@ mod tests {
             bits(&mut distances.values.iter().copied()),
             bits(&mut gradient.positions.iter().flatten().copied()),
         )
+    }
+
+    /// A closed mesh of `2 + rings · segments` vertices: a bumpy, uneven sphere (not symmetric).
+    fn bumpy_sphere(rings: usize, segments: usize) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+        let mut positions = vec![[0.0, 0.0, 1.0]];
+        for ring in 1..=rings {
+            let polar = std::f64::consts::PI * ring as f64 / (rings + 1) as f64;
+            for segment in 0..segments {
+                let azimuth = std::f64::consts::TAU * segment as f64 / segments as f64;
+                let radius = 1.0 + 0.1 * (3.0 * azimuth + 2.0 * polar).sin();
+                positions.push([
+                    radius * polar.sin() * azimuth.cos(),
+                    radius * polar.sin() * azimuth.sin(),
+                    radius * polar.cos(),
+                ]);
+            }
+        }
+        positions.push([0.0, 0.1, -1.0]);
+        let ring_vertex =
+            |ring: usize, segment: usize| (1 + ring * segments + segment % segments) as u32;
+        let south = positions.len() as u32 - 1;
+        let mut faces = Vec::new();
+        for segment in 0..segments {
+            faces.push([0, ring_vertex(0, segment), ring_vertex(0, segment + 1)]);
+            faces.push([
+                south,
+                ring_vertex(rings - 1, segment + 1),
+                ring_vertex(rings - 1, segment),
+            ]);
+            for ring in 0..rings - 1 {
+                let (a, b) = (ring_vertex(ring, segment), ring_vertex(ring, segment + 1));
+                let (c, d) = (ring_vertex(ring + 1, segment), ring_vertex(ring + 1, segment + 1));
+                faces.push([a, c, b]);
+                faces.push([b, c, d]);
+            }
+        }
+        (positions, faces)
+    }
+
+    #[test]
+    fn results_have_the_same_bits_on_any_number_of_threads() {
+        // The forward is per column; the backward's sums are grouped by panels, not by workers.
+        let (positions, faces) = bumpy_sphere(9, 14);
+        let n = positions.len();
+        let sources = [Sources::All, Sources::Vertices(vec![5, 0, 77, 5, 31])];
+        for robust in [false, true] {
+            for sources in &sources {
+                let results: Vec<_> = [1, 2, 3]
+                    .iter()
+                    .map(|&threads| {
+                        let options =
+                            HeatOptions { robust, threads, chunk_columns: 4, ..Default::default() };
+                        let mut solver = HeatGeodesicSolver::new(n, &faces, options).unwrap();
+                        run(&mut solver, &positions, sources)
+                    })
+                    .collect();
+                assert!(results[1..].iter().all(|r| *r == results[0]), "{robust} {sources:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_worker_of_the_pool_takes_items() {
+        // The first item waits (up to 20 s) until an item has run on another thread: a helper
+        // that ran every item on one worker fails here instead of being slow.
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let first_thread = std::sync::Mutex::new(None);
+        let other_ran = std::sync::atomic::AtomicBool::new(false);
+        let states = pool
+            .install(|| {
+                on_workers(0..81usize, Vec::new, |taken: &mut Vec<usize>, item| {
+                    taken.push(item);
+                    let thread = rayon::current_thread_index();
+                    let first = *first_thread.lock().unwrap().get_or_insert(thread);
+                    if first != thread {
+                        other_ran.store(true, std::sync::atomic::Ordering::SeqCst);
+                    }
+                    if item == 0 {
+                        let start = std::time::Instant::now();
+                        while !other_ran.load(std::sync::atomic::Ordering::SeqCst)
+                            && start.elapsed().as_secs() < 20
+                        {
+                            std::thread::yield_now();
+                        }
+                    }
+                    Ok(())
+                })
+            })
+            .unwrap();
+        assert!(other_ran.load(std::sync::atomic::Ordering::SeqCst), "one worker took all");
+        assert_eq!(states.len(), 2, "one state per worker");
+        let mut taken: Vec<usize> = states.into_iter().flatten().collect();
+        taken.sort_unstable();
+        assert_eq!(taken, (0..81).collect::<Vec<_>>(), "every item exactly once");
+    }
+
+    #[test]
+    fn a_failing_item_stops_the_workers_and_is_returned() {
+        let result = on_workers(
+            0..50usize,
+            || (),
+            |(), item| {
+                if item == 7 {
+                    return Err(HeatError::NotPrefactored);
+                }
+                Ok(())
+            },
+        );
+        assert!(matches!(result, Err(HeatError::NotPrefactored)));
     }
 
     #[test]

@@ -28,6 +28,8 @@ struct FaerAnalysis {
     /// Pattern of the simplicial factor L, by columns, diagonal first in each column.
     factor_col_offsets: Vec<usize>,
     factor_row_indices: Vec<usize>,
+    /// Elimination tree of L (`usize::MAX` for a root), for sparse right-hand sides.
+    parent: Vec<usize>,
 }
 
 /// faer's simplicial sparse Cholesky with an AMD ordering (see the module docs).
@@ -90,12 +92,14 @@ impl FaerCholesky {
                 ));
             }
         };
+        let parent = panel_kernel::elimination_tree(&factor_col_offsets, &factor_row_indices);
         let analysis = FaerAnalysis {
             pattern: sparsity,
             symbolic,
             forward,
             factor_col_offsets,
             factor_row_indices,
+            parent,
         };
         Ok(Self::from_analysis(Arc::new(analysis)))
     }
@@ -121,12 +125,19 @@ impl FaerCholesky {
             values: &self.factor_values,
             inverse_diagonal: &self.inverse_diagonal,
             forward: &self.analysis.forward,
+            parent: &self.analysis.parent,
         }
     }
 
     /// Number of stored entries of the factor L (its fill).
     pub fn factor_nonzeros(&self) -> usize {
         self.analysis.factor_row_indices.len()
+    }
+
+    /// The pattern of the factor L: column offsets and row indices, the diagonal first in
+    /// each column, in the permuted order.
+    pub fn factor_pattern(&self) -> (&[usize], &[usize]) {
+        (&self.analysis.factor_col_offsets, &self.analysis.factor_row_indices)
     }
 
     /// `X ← A⁻¹ X` with faer's own sparse triangular solves instead of the panel kernel; the
@@ -202,7 +213,15 @@ impl SpdFactorization for FaerCholesky {
         let n = self.num_rows();
         assert!(self.factored, "solve before a successful numeric factorization");
         assert_eq!(block.len(), n * width, "block must hold num_rows × width values");
-        panel_kernel::solve_permuted_block(&self.panel_factor(), block, width);
+        panel_kernel::solve_permuted_block(&self.panel_factor(), block, width, None);
+    }
+
+    fn solve_permuted_sparse_in_place(&self, block: &mut [f64], width: usize, rows: &[usize]) {
+        let n = self.num_rows();
+        assert!(self.factored, "solve before a successful numeric factorization");
+        assert_eq!(block.len(), n * width, "block must hold num_rows × width values");
+        assert!(rows.iter().all(|&row| row < n), "nonzero row out of range");
+        panel_kernel::solve_permuted_block(&self.panel_factor(), block, width, Some(rows));
     }
 
     fn fresh(&self) -> Box<dyn SpdFactorization> {

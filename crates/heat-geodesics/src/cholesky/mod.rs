@@ -109,6 +109,18 @@ pub trait SpdFactorization: Send + Sync + fmt::Debug {
         self.solve_in_place(block, width);
     }
 
+    /// [`SpdFactorization::solve_permuted_in_place`] on a block that is zero outside the
+    /// (permuted) rows `rows`, such as columns of the identity: a backend may skip the
+    /// columns of L that the forward substitution cannot reach from those rows. The result is
+    /// the same as the dense solve's (bit for bit in the faer backend).
+    ///
+    /// # Panics
+    /// As [`SpdFactorization::solve_in_place`], and where a row is out of range.
+    fn solve_permuted_sparse_in_place(&self, block: &mut [f64], width: usize, rows: &[usize]) {
+        let _ = rows;
+        self.solve_permuted_in_place(block, width);
+    }
+
     /// A factorization of the same pattern that shares this one's symbolic analysis and has
     /// no numeric values yet (cheap: no reordering is redone).
     fn fresh(&self) -> Box<dyn SpdFactorization>;

@@ -164,6 +164,82 @@ fn solving_after_a_failed_factorization_panics() {
     factorization.solve_in_place(&mut x, 1);
 }
 
+/// Dense permuted solve and sparse permuted solve of the block that is `values` in `rows`
+/// (factor order) and zero elsewhere.
+fn dense_and_sparse_solves(
+    factorization: &dyn SpdFactorization,
+    rows: &[usize],
+    width: usize,
+    seed: u64,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = factorization.num_rows();
+    let mut state = seed;
+    let mut block = vec![0.0; n * width];
+    for &row in rows {
+        for value in &mut block[row * width..(row + 1) * width] {
+            *value = unit_random(&mut state) - 0.5;
+        }
+    }
+    let mut dense = block.clone();
+    factorization.solve_permuted_in_place(&mut dense, width);
+    factorization.solve_permuted_sparse_in_place(&mut block, width, rows);
+    (dense, block)
+}
+
+#[test]
+fn sparse_right_hand_sides_solve_bit_for_bit_like_dense_ones() {
+    // The sparse forward sweep skips only columns whose values are exact zeros in the dense
+    // sweep, so the results must be the same bits, for every kernel width and row set.
+    let matrix = grid_laplacian(17, 13, 1e-2, 21);
+    let n = matrix.num_rows;
+    let mut factorization = FaerCholesky::analyze(matrix.pattern()).unwrap();
+    factorization.refactor(&matrix.values).unwrap();
+    let row_sets: [Vec<usize>; 5] = [
+        vec![0],
+        vec![n - 1],
+        (40..72).collect(),
+        vec![3, 150, 7, 150, 99],
+        (0..n).step_by(5).collect(),
+    ];
+    for width in [1, 3, 8, 16, 32, 40] {
+        for (set, rows) in row_sets.iter().enumerate() {
+            let (dense, sparse) =
+                dense_and_sparse_solves(&factorization, rows, width, (set * 100 + width) as u64);
+            let same = dense.iter().zip(&sparse).all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "width {width}, row set {set}: sparse solve differs");
+        }
+    }
+    // The nalgebra backend's default (a dense solve) meets the same contract.
+    let mut reference = CholeskyBackend::NalgebraSparse.analyze(matrix.pattern()).unwrap();
+    reference.refactor(&matrix.values).unwrap();
+    let (dense, sparse) = dense_and_sparse_solves(&*reference, &row_sets[2], 8, 5);
+    assert_eq!(dense, sparse);
+}
+
+#[test]
+fn the_reach_is_where_the_forward_substitution_is_structurally_nonzero() {
+    // Reference: propagate nonzeros through L's columns in order (j reached ⇒ every row below
+    // the diagonal of column j reached), the definition of the sparse forward solve's pattern.
+    let matrix = grid_laplacian(12, 9, 1.0, 3);
+    let factorization = FaerCholesky::analyze(matrix.pattern()).unwrap();
+    let (col_offsets, row_indices) = factorization.factor_pattern();
+    let n = matrix.num_rows;
+    let parent = panel_kernel::elimination_tree(col_offsets, row_indices);
+    for rows in [vec![0], vec![n / 2, 3], (0..n).step_by(7).collect::<Vec<_>>(), vec![]] {
+        let mut reached = vec![false; n];
+        rows.iter().for_each(|&r| reached[r] = true);
+        for j in 0..n {
+            if reached[j] {
+                for &i in &row_indices[col_offsets[j]..col_offsets[j + 1]] {
+                    reached[i] = true;
+                }
+            }
+        }
+        let expected: Vec<usize> = (0..n).filter(|&j| reached[j]).collect();
+        assert_eq!(panel_kernel::reach(&parent, &rows), expected, "rows {rows:?}");
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
     #[test]
