@@ -45,8 +45,59 @@ macro_rules! multiversioned {
 /// Columns per lane block.
 pub(crate) const LANES: usize = 8;
 
+/// Faces whose per-face work (square roots, divisions) is done before their updates of the
+/// shared vertices are written: neighbouring faces share vertices, so face by face each
+/// read-modify-write of a vertex waited for the previous face's division.
+const FACE_BATCH: usize = 32;
+
 /// One lane block: the values of [`LANES`] columns at one vertex.
 pub(crate) type Lane = [f64; LANES];
+
+/// A lane block on a cache line of its own: [`LaneBuffer`]'s element.
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug)]
+struct AlignedLane(Lane);
+
+/// A buffer of lane blocks that starts on a 64-byte boundary, so that each lane block of a
+/// panel is one cache line: every SIMD load and store of the kernels then touches one line
+/// instead of two (the allocator aligns large buffers to 16 bytes only). Dereferences to
+/// `[Lane]`.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct LaneBuffer(Vec<AlignedLane>);
+
+impl LaneBuffer {
+    /// `len` lane blocks of zeros.
+    pub fn zeros(len: usize) -> Self {
+        Self(vec![AlignedLane([0.0; LANES]); len])
+    }
+
+    /// Resizes to `len` lane blocks, new ones zero.
+    pub fn resize(&mut self, len: usize) {
+        crate::memory::resize_advised(&mut self.0, len, AlignedLane([0.0; LANES]));
+    }
+
+    /// Allocated lane blocks.
+    pub fn capacity(&self) -> usize {
+        self.0.capacity()
+    }
+}
+
+impl std::ops::Deref for LaneBuffer {
+    type Target = [Lane];
+
+    fn deref(&self) -> &[Lane] {
+        // SAFETY: `AlignedLane` is `repr(C)` around one `Lane` and its size is that of `Lane`
+        // (64 bytes, a multiple of its alignment), so `len` of them are `len` valid `Lane`s.
+        unsafe { std::slice::from_raw_parts(self.0.as_ptr().cast::<Lane>(), self.0.len()) }
+    }
+}
+
+impl std::ops::DerefMut for LaneBuffer {
+    fn deref_mut(&mut self) -> &mut [Lane] {
+        // SAFETY: as in `deref`, and the borrow is unique.
+        unsafe { std::slice::from_raw_parts_mut(self.0.as_mut_ptr().cast::<Lane>(), self.0.len()) }
+    }
+}
 
 /// The per-face data the face kernels read.
 #[derive(Clone, Copy, Debug)]
@@ -109,20 +160,31 @@ fn divergence_body(
 ) {
     divergence.fill([0.0; LANES]);
     let epsilon_squared = epsilon * epsilon;
-    for (f, face) in mesh.faces.iter().enumerate() {
-        let g = &mesh.hat_gradients[f];
-        let area = mesh.areas[f];
-        let rows = face.map(|v| v as usize * blocks);
-        for b in 0..blocks {
-            let (_, y, _) = normalized_gradient(
-                [&u[rows[0] + b], &u[rows[1] + b], &u[rows[2] + b]],
-                g,
-                epsilon_squared,
-            );
-            for c in 0..3 {
-                let target = &mut divergence[rows[c] + b];
-                for l in 0..LANES {
-                    target[l] -= area * (g[c][0] * y[0][l] + g[c][1] * y[1][l]);
+    let mut normalized = LaneBuffer::zeros(2 * FACE_BATCH * blocks);
+    for (batch, faces) in mesh.faces.chunks(FACE_BATCH).enumerate() {
+        let first = batch * FACE_BATCH;
+        // Normalized gradients of the batch (independent of each other, so the square roots
+        // and divisions overlap), then their divergence (the faces share vertices).
+        for (i, face) in faces.iter().enumerate() {
+            let rows = face.map(|v| v as usize * blocks);
+            for b in 0..blocks {
+                let corners = [&u[rows[0] + b], &u[rows[1] + b], &u[rows[2] + b]];
+                let (_, y, _) =
+                    normalized_gradient(corners, &mesh.hat_gradients[first + i], epsilon_squared);
+                normalized[2 * (i * blocks + b)..][..2].copy_from_slice(&y);
+            }
+        }
+        for (i, face) in faces.iter().enumerate() {
+            let g = &mesh.hat_gradients[first + i];
+            let area = mesh.areas[first + i];
+            let rows = face.map(|v| v as usize * blocks);
+            for b in 0..blocks {
+                let y = &normalized[2 * (i * blocks + b)..][..2];
+                for c in 0..3 {
+                    let target = &mut divergence[rows[c] + b];
+                    for l in 0..LANES {
+                        target[l] -= area * (g[c][0] * y[0][l] + g[c][1] * y[1][l]);
+                    }
                 }
             }
         }
@@ -195,53 +257,73 @@ fn divergence_vjp_body(
     bars: &mut FaceBars,
 ) {
     let epsilon_squared = epsilon * epsilon;
-    for (f, face) in mesh.faces.iter().enumerate() {
-        let g = &mesh.hat_gradients[f];
-        let area = mesh.areas[f];
-        let rows = face.map(|v| v as usize * blocks);
-        let mut area_bar = [0.0; LANES];
-        let mut g_bar = [[[0.0; LANES]; 2]; 3];
-        for b in 0..blocks {
-            let uc = [&u[rows[0] + b], &u[rows[1] + b], &u[rows[2] + b]];
-            let (_, y, inverse) = normalized_gradient(uc, g, epsilon_squared);
-            let db = [
-                divergence_bar[rows[0] + b],
-                divergence_bar[rows[1] + b],
-                divergence_bar[rows[2] + b],
-            ];
-            // B_c = −A ∇φ_c·Y  ⇒  Ȳ = −A Σ_c B̄_c ∇φ_c, Ā = −Σ_c B̄_c ∇φ_c·Y, ∇φ̄_c = −A B̄_c Y.
-            // (Each statement is its own loop over the lanes, which the compiler vectorizes.)
-            let mut y_bar = [[0.0; LANES]; 2];
-            for c in 0..3 {
-                for l in 0..LANES {
-                    let weighted = area * db[c][l];
-                    y_bar[0][l] -= weighted * g[c][0];
-                    y_bar[1][l] -= weighted * g[c][1];
-                    area_bar[l] -= db[c][l] * (g[c][0] * y[0][l] + g[c][1] * y[1][l]);
-                    g_bar[c][0][l] -= weighted * y[0][l];
-                    g_bar[c][1][l] -= weighted * y[1][l];
+    let mut gamma_bars = LaneBuffer::zeros(2 * FACE_BATCH * blocks);
+    for (batch, faces) in mesh.faces.chunks(FACE_BATCH).enumerate() {
+        let first = batch * FACE_BATCH;
+        // Γ̄ and the face bars of the batch (independent of each other), then Ū (the faces
+        // share vertices), as in the forward.
+        for (i, face) in faces.iter().enumerate() {
+            let f = first + i;
+            let g = &mesh.hat_gradients[f];
+            let area = mesh.areas[f];
+            let rows = face.map(|v| v as usize * blocks);
+            let mut area_bar = [0.0; LANES];
+            let mut g_bar = [[[0.0; LANES]; 2]; 3];
+            for b in 0..blocks {
+                let uc = [&u[rows[0] + b], &u[rows[1] + b], &u[rows[2] + b]];
+                let (_, y, inverse) = normalized_gradient(uc, g, epsilon_squared);
+                let db = [
+                    divergence_bar[rows[0] + b],
+                    divergence_bar[rows[1] + b],
+                    divergence_bar[rows[2] + b],
+                ];
+                // B_c = −A ∇φ_c·Y  ⇒  Ȳ = −A Σ_c B̄_c ∇φ_c, Ā = −Σ_c B̄_c ∇φ_c·Y, ∇φ̄_c = −A B̄_c Y.
+                // (Each statement is its own loop over the lanes, which the compiler vectorizes.)
+                let mut y_bar = [[0.0; LANES]; 2];
+                for c in 0..3 {
+                    for l in 0..LANES {
+                        let weighted = area * db[c][l];
+                        y_bar[0][l] -= weighted * g[c][0];
+                        y_bar[1][l] -= weighted * g[c][1];
+                        area_bar[l] -= db[c][l] * (g[c][0] * y[0][l] + g[c][1] * y[1][l]);
+                        g_bar[c][0][l] -= weighted * y[0][l];
+                        g_bar[c][1][l] -= weighted * y[1][l];
+                    }
                 }
-            }
-            let mut gamma_bar = [[0.0; LANES]; 2];
-            for l in 0..LANES {
-                let along = y[0][l] * y_bar[0][l] + y[1][l] * y_bar[1][l];
-                gamma_bar[0][l] = (y_bar[0][l] - y[0][l] * along) * inverse[l];
-                gamma_bar[1][l] = (y_bar[1][l] - y[1][l] * along) * inverse[l];
-            }
-            // Γ = Σ_c u_c ∇φ_c  ⇒  ū_c = ∇φ_c·Γ̄, ∇φ̄_c += u_c Γ̄.
-            for c in 0..3 {
-                let target = &mut u_bar[rows[c] + b];
+                let mut gamma_bar = [[0.0; LANES]; 2];
                 for l in 0..LANES {
-                    target[l] += g[c][0] * gamma_bar[0][l] + g[c][1] * gamma_bar[1][l];
-                    g_bar[c][0][l] += uc[c][l] * gamma_bar[0][l];
-                    g_bar[c][1][l] += uc[c][l] * gamma_bar[1][l];
+                    let along = y[0][l] * y_bar[0][l] + y[1][l] * y_bar[1][l];
+                    gamma_bar[0][l] = (y_bar[0][l] - y[0][l] * along) * inverse[l];
+                    gamma_bar[1][l] = (y_bar[1][l] - y[1][l] * along) * inverse[l];
                 }
+                // Γ = Σ_c u_c ∇φ_c  ⇒  ∇φ̄_c += u_c Γ̄ (and ū_c = ∇φ_c·Γ̄ below).
+                for c in 0..3 {
+                    let corner = *uc[c];
+                    for l in 0..LANES {
+                        g_bar[c][0][l] += corner[l] * gamma_bar[0][l];
+                        g_bar[c][1][l] += corner[l] * gamma_bar[1][l];
+                    }
+                }
+                gamma_bars[2 * (i * blocks + b)..][..2].copy_from_slice(&gamma_bar);
+            }
+            bars.areas[f] += area_bar.iter().sum::<f64>();
+            for c in 0..3 {
+                bars.hat_gradients[f][c][0] += g_bar[c][0].iter().sum::<f64>();
+                bars.hat_gradients[f][c][1] += g_bar[c][1].iter().sum::<f64>();
             }
         }
-        bars.areas[f] += area_bar.iter().sum::<f64>();
-        for c in 0..3 {
-            bars.hat_gradients[f][c][0] += g_bar[c][0].iter().sum::<f64>();
-            bars.hat_gradients[f][c][1] += g_bar[c][1].iter().sum::<f64>();
+        for (i, face) in faces.iter().enumerate() {
+            let g = &mesh.hat_gradients[first + i];
+            let rows = face.map(|v| v as usize * blocks);
+            for b in 0..blocks {
+                let gamma_bar = &gamma_bars[2 * (i * blocks + b)..][..2];
+                for c in 0..3 {
+                    let target = &mut u_bar[rows[c] + b];
+                    for l in 0..LANES {
+                        target[l] += g[c][0] * gamma_bar[0][l] + g[c][1] * gamma_bar[1][l];
+                    }
+                }
+            }
         }
     }
 }
@@ -299,8 +381,16 @@ mod tests {
     /// Faces, areas and hat gradients.
     type RandomFaces = (Vec<[u32; 3]>, Vec<f64>, Vec<[[f64; 2]; 3]>);
 
-    fn random_faces(state: &mut u64) -> RandomFaces {
-        let faces = vec![[0, 1, 2], [2, 1, 3], [3, 4, 2], [4, 5, 6], [6, 0, 4], [1, 5, 3]];
+    /// Six faces, then random ones (three distinct vertices each) up to `num_faces`: more than
+    /// [`FACE_BATCH`] faces exercise the kernels' batches and their boundaries.
+    fn random_faces(state: &mut u64, num_faces: usize) -> RandomFaces {
+        let mut faces = vec![[0, 1, 2], [2, 1, 3], [3, 4, 2], [4, 5, 6], [6, 0, 4], [1, 5, 3]];
+        while faces.len() < num_faces {
+            let face = [0, 1, 2].map(|_| (unit_random(state) * 7.0) as u32 % 7);
+            if face[0] != face[1] && face[1] != face[2] && face[0] != face[2] {
+                faces.push(face);
+            }
+        }
         let areas = faces.iter().map(|_| 0.5 + unit_random(state)).collect();
         let gradients = faces
             .iter()
@@ -322,10 +412,49 @@ mod tests {
     }
 
     #[test]
-    fn divergence_vjp_matches_central_differences() {
-        for (epsilon, seed) in [(0.0, 1u64), (0.3, 2)] {
+    fn divergence_equals_its_definition_face_by_face() {
+        // B_v = −Σ_{f∋v} A_f ∇φ_v^f · Γ_f / sqrt(|Γ_f|² + ε²), one column at a time.
+        for (epsilon, num_faces, seed) in [(0.0, 6, 3u64), (0.2, 2 * FACE_BATCH + 5, 4)] {
             let mut state = seed;
-            let (faces, mut areas, mut gradients) = random_faces(&mut state);
+            let (faces, areas, gradients) = random_faces(&mut state, num_faces);
+            let blocks = 3;
+            let u: Vec<Lane> = (0..7 * blocks)
+                .map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5))
+                .collect();
+            let mut divergence = vec![[f64::NAN; LANES]; u.len()];
+            let mesh = FaceData { faces: &faces, areas: &areas, hat_gradients: &gradients };
+            normalized_gradient_divergence(mesh, epsilon, blocks, &u, &mut divergence);
+            for column in 0..blocks * LANES {
+                let (b, l) = (column / LANES, column % LANES);
+                let mut expected = [0.0; 7];
+                for (f, face) in faces.iter().enumerate() {
+                    let g = &gradients[f];
+                    let value = |c: usize| u[face[c] as usize * blocks + b][l];
+                    let gamma = [0, 1].map(|k| (0..3).map(|c| value(c) * g[c][k]).sum::<f64>());
+                    let norm =
+                        (gamma[0] * gamma[0] + gamma[1] * gamma[1] + epsilon * epsilon).sqrt();
+                    for c in 0..3 {
+                        expected[face[c] as usize] -=
+                            areas[f] * (g[c][0] * gamma[0] + g[c][1] * gamma[1]) / norm;
+                    }
+                }
+                for v in 0..7 {
+                    let found = divergence[v * blocks + b][l];
+                    assert!(
+                        (found - expected[v]).abs() <= 1e-12 * (1.0 + expected[v].abs()),
+                        "{num_faces} faces, column {column}, vertex {v}: {found} vs {}",
+                        expected[v]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn divergence_vjp_matches_central_differences() {
+        for (epsilon, num_faces, seed) in [(0.0, 6, 1u64), (0.3, 6, 2), (0.1, FACE_BATCH + 9, 5)] {
+            let mut state = seed;
+            let (faces, mut areas, mut gradients) = random_faces(&mut state, num_faces);
             let blocks = 2;
             let mut u: Vec<Lane> = (0..7 * blocks)
                 .map(|_| [0; LANES].map(|_| unit_random(&mut state) - 0.5))

@@ -54,10 +54,12 @@
 pub mod cholesky;
 mod error;
 mod faces;
+mod memory;
 mod operators;
 mod options;
 mod solver;
 
 pub use error::{HeatError, HeatSystem};
+pub use memory::zeroed_values;
 pub use options::{DistanceMatrix, HeatGradient, HeatOptions, Sources, TimeStep};
 pub use solver::{HeatGeodesicSolver, HeatState, geodesic_distances};

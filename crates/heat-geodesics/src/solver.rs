@@ -7,8 +7,8 @@
 
 use crate::HeatError;
 use crate::faces::{
-    FaceBars, LANES, Lane, accumulate_outer_product_on_pattern, normalized_gradient_divergence,
-    normalized_gradient_divergence_vjp,
+    FaceBars, LANES, Lane, LaneBuffer, accumulate_outer_product_on_pattern,
+    normalized_gradient_divergence, normalized_gradient_divergence_vjp,
 };
 use crate::operators::Operators;
 use crate::options::{DistanceMatrix, HeatGradient, HeatOptions, Sources};
@@ -228,8 +228,8 @@ pub struct HeatState {
     sources: Vec<u32>,
     /// The panels' order of the sources ([`processing_order`]).
     order: Vec<usize>,
-    heat: Vec<Lane>,
-    poisson: Vec<Lane>,
+    heat: LaneBuffer,
+    poisson: LaneBuffer,
 }
 
 impl Drop for HeatState {
@@ -243,17 +243,17 @@ impl Drop for HeatState {
 /// are tens of megabytes, which the allocator maps fresh (and the kernel zeroes page by page)
 /// on every allocation. Holds at most one state's pair.
 #[derive(Default)]
-struct RecycledPanels(std::sync::Mutex<Vec<Vec<Lane>>>);
+struct RecycledPanels(std::sync::Mutex<Vec<LaneBuffer>>);
 
 impl RecycledPanels {
     /// Keeps at most two buffers.
     const CAPACITY: usize = 2;
 
-    fn take(&self) -> Vec<Lane> {
+    fn take(&self) -> LaneBuffer {
         self.0.lock().map(|mut buffers| buffers.pop()).ok().flatten().unwrap_or_default()
     }
 
-    fn give(&self, buffer: Vec<Lane>) {
+    fn give(&self, buffer: LaneBuffer) {
         if buffer.capacity() == 0 {
             return;
         }
@@ -293,6 +293,9 @@ fn processing_order(inverse: &[usize], sources: &[u32]) -> Vec<usize> {
     order.sort_by_key(|&i| inverse[sources[i] as usize]);
     order
 }
+
+/// Vertices per tile of the copies between distance rows and panels.
+const VERTEX_TILE: usize = 64;
 
 /// Panel groups of the backward pass (the unit of its deterministic sums, see
 /// [`HeatState::vjp`]): enough for the work to spread over 16 workers, few enough that the
@@ -346,7 +349,7 @@ fn lane_of(column: usize) -> (usize, usize) {
     (column / LANES, column % LANES)
 }
 
-type StoredPanels = Option<(Vec<Lane>, Vec<Lane>)>;
+type StoredPanels = Option<(LaneBuffer, LaneBuffer)>;
 
 /// Forward over all panels; with `keep` (two buffers to reuse, any contents), also returns the
 /// `U` and `Φ` panels in them.
@@ -359,9 +362,9 @@ fn run_forward(
 ) -> Result<(DistanceMatrix, StoredPanels), HeatError> {
     let n = operators.num_vertices;
     let k = sources.len();
-    let mut values = vec![0.0; n * k];
+    let mut values = crate::zeroed_values(n * k);
     if k == 0 {
-        let empty = keep.map(|_| (Vec::new(), Vec::new()));
+        let empty = keep.map(|_| (LaneBuffer::default(), LaneBuffer::default()));
         return Ok((DistanceMatrix { sources, num_vertices: n, values }, empty));
     }
     let (columns, blocks) = panel_shape(options, k);
@@ -382,8 +385,8 @@ fn run_forward(
     let stored = install(pool, || -> Result<StoredPanels, HeatError> {
         if let Some((mut heat, mut poisson)) = keep {
             // Every panel is overwritten (heat zeroed then solved, Φ accumulated from zero).
-            heat.resize(panel_len * num_panels, [0.0; LANES]);
-            poisson.resize(panel_len * num_panels, [0.0; LANES]);
+            heat.resize(panel_len * num_panels);
+            poisson.resize(panel_len * num_panels);
             let panels = heat
                 .chunks_mut(panel_len)
                 .zip(poisson.chunks_mut(panel_len))
@@ -394,7 +397,7 @@ fn run_forward(
         } else {
             on_workers(
                 ordered_rows.chunks_mut(columns).enumerate(),
-                || (vec![[0.0; LANES]; panel_len], vec![[0.0; LANES]; panel_len]),
+                || (LaneBuffer::zeros(panel_len), LaneBuffer::zeros(panel_len)),
                 |(h, q), (p, out)| run_panel(p, h, q, out),
             )?;
             Ok(None)
@@ -437,18 +440,21 @@ fn forward_panel(
     normalized_gradient_divergence(operators.face_data(), epsilon, blocks, heat, poisson);
     // === Integrate: Φ = P⁻¹ B.
     operators.pattern.poisson.solve_permuted_in_place(poisson.as_flattened_mut(), width);
-    // === Shift: D_{:,s} = Φ_{:,s} − Φ_{s,s}, one panel row (vertex) at a time.
+    // === Shift: D_{:,s} = Φ_{:,s} − Φ_{s,s}, in tiles of vertices, so that each distance
+    // row is written in runs of whole cache lines and the tile's panel rows stay in L1.
     let at_source: Vec<f64> = (sources.iter().enumerate())
         .map(|(column, &s)| {
             let (b, l) = lane_of(column);
             poisson[inverse[s as usize] * blocks + b][l]
         })
         .collect();
-    for (v, &row) in inverse.iter().enumerate() {
-        let panel_row = &poisson[row * blocks..(row + 1) * blocks];
-        for (column, &shift) in at_source.iter().enumerate() {
+    for start in (0..inverse.len()).step_by(VERTEX_TILE) {
+        let tile = start..(start + VERTEX_TILE).min(inverse.len());
+        for (column, (row, &shift)) in out.iter_mut().zip(&at_source).enumerate() {
             let (b, l) = lane_of(column);
-            out[column][v] = panel_row[b][l] - shift;
+            for (d, &panel_row) in row[tile.clone()].iter_mut().zip(&inverse[tile.clone()]) {
+                *d = poisson[panel_row * blocks + b][l] - shift;
+            }
         }
     }
     for (row, &s) in out.iter().zip(sources) {
@@ -548,7 +554,7 @@ impl HeatState {
             let workers = install(self.pool.as_deref(), || {
                 on_workers(
                     0..groups,
-                    || (Vec::new(), vec![[0.0; LANES]; panel_len], vec![[0.0; LANES]; panel_len]),
+                    || (Vec::new(), LaneBuffer::zeros(panel_len), LaneBuffer::zeros(panel_len)),
                     |(done, first, second), g| {
                         let mut sums = zeros();
                         for p in group_panels(g) {
@@ -617,18 +623,25 @@ impl HeatState {
         let width = blocks * LANES;
         // Panels hold vertex v in row inverse[v], the factorizations' own order.
         let inverse = &operators.pattern.inverse;
-        // === Shift: Φ̄ = D̄, then Φ̄_{s,s} −= Σ_v D̄_{v,s}.
+        // === Shift: Φ̄ = D̄, then Φ̄_{s,s} −= Σ_v D̄_{v,s}, in tiles of vertices (each row of
+        // D̄ read in runs of whole cache lines, the tile's panel rows in L1).
         first.fill([0.0; LANES]);
-        for (v, &row) in inverse.iter().enumerate() {
-            let panel_row = &mut first[row * blocks..(row + 1) * blocks];
-            for column in 0..sources.len() {
+        let mut row_sums = vec![0.0; sources.len()];
+        for start in (0..inverse.len()).step_by(VERTEX_TILE) {
+            let tile = start..(start + VERTEX_TILE).min(inverse.len());
+            for (column, (row, sum)) in distances_bar.iter().zip(&mut row_sums).enumerate() {
                 let (b, l) = lane_of(column);
-                panel_row[b][l] = distances_bar[column][v];
+                let mut tile_sum = 0.0;
+                for (&d, &panel_row) in row[tile.clone()].iter().zip(&inverse[tile.clone()]) {
+                    first[panel_row * blocks + b][l] = d;
+                    tile_sum += d;
+                }
+                *sum += tile_sum;
             }
         }
-        for (column, &s) in sources.iter().enumerate() {
+        for (column, (&s, sum)) in sources.iter().zip(row_sums).enumerate() {
             let (b, l) = lane_of(column);
-            first[inverse[s as usize] * blocks + b][l] -= distances_bar[column].iter().sum::<f64>();
+            first[inverse[s as usize] * blocks + b][l] -= sum;
         }
         // === Integrate: B̄ = P⁻¹ Φ̄ (P symmetric), P̄ = −B̄ Φᵀ on P's pattern.
         operators.pattern.poisson.solve_permuted_in_place(first.as_flattened_mut(), width);
