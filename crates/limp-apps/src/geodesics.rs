@@ -38,23 +38,36 @@ impl GeodesicMeter {
     }
 }
 
-/// Per-vertex distortion of a distance matrix `d` against a target `t` (both `n × n`):
-/// `distortion_i = mean_j |d_ij − t_ij| / mean_ij(t_ij)`.
+/// Per-vertex distortion of a distance matrix `d` against a target `t` (both `n × n`
+/// row-major): `δ_i = mean_{j≠i} |d_ij − t_ij| / mean_{k≠l} t_kl`.
 ///
 /// Its mean over the vertices is the interpolation error of DESIGN.md §8 (mean absolute
-/// deviation over all pairs divided by the mean target distance). A zero target (all points at
-/// one place) has no scale; the distortion is then reported as `f64::INFINITY` where `d`
-/// differs from it and 0 where it does not.
+/// deviation over the pairs divided by the mean target distance); the diagonal, zero in any
+/// distance matrix, is left out of both means. A zero target (all points at one place) has no
+/// scale; the distortion is then `f64::INFINITY` where `d` differs from it and 0 where it does
+/// not. Fewer than two points have no pairs: all zeros.
 pub fn vertex_distortion(d: &[f64], t: &[f64], n: usize) -> Vec<f64> {
     assert_eq!(d.len(), n * n, "vertex_distortion: d is n × n");
     assert_eq!(t.len(), n * n, "vertex_distortion: t is n × n");
-    let mean_target = t.iter().sum::<f64>() / (n * n) as f64;
+    if n < 2 {
+        return vec![0.0; n];
+    }
+    let target_sum: f64 = (0..n)
+        .map(|i| {
+            t[i * n..(i + 1) * n]
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, v)| v)
+                .sum::<f64>()
+        })
+        .sum();
+    let mean_target = target_sum / (n * (n - 1)) as f64;
     (0..n)
         .map(|i| {
             let row = i * n..(i + 1) * n;
-            let deviation =
-                d[row.clone()].iter().zip(&t[row]).map(|(a, b)| (a - b).abs()).sum::<f64>()
-                    / n as f64;
+            let pairs = d[row.clone()].iter().zip(&t[row]).enumerate().filter(|&(j, _)| j != i);
+            let deviation = pairs.map(|(_, (a, b))| (a - b).abs()).sum::<f64>() / (n - 1) as f64;
             if mean_target > 0.0 {
                 deviation / mean_target
             } else if deviation == 0.0 {
@@ -72,12 +85,19 @@ mod tests {
 
     #[test]
     fn distortion_follows_its_definition() {
-        // Two points: t = [[0, 2], [2, 0]], d = [[0, 3], [1, 0]]: mean t = 1,
-        // row 0 deviates by (0 + 1) / 2, row 1 by (1 + 0) / 2.
+        // Two points: t = [[0, 2], [2, 0]], d = [[0, 3], [1, 0]]: mean off-diagonal t = 2,
+        // row 0 deviates by 1, row 1 by 1.
         let t = [0.0, 2.0, 2.0, 0.0];
         let d = [0.0, 3.0, 1.0, 0.0];
         assert_eq!(vertex_distortion(&d, &t, 2), vec![0.5, 0.5]);
         assert_eq!(vertex_distortion(&t, &t, 2), vec![0.0, 0.0]);
+        // The diagonal is left out: a (meaningless) nonzero diagonal changes nothing.
+        assert_eq!(vertex_distortion(&[7.0, 3.0, 1.0, 9.0], &t, 2), vec![0.5, 0.5]);
+        // A zero target: infinite where d differs, zero where it does not; one point: zero.
+        let zero = [0.0; 4];
+        assert_eq!(vertex_distortion(&d, &zero, 2), vec![f64::INFINITY, f64::INFINITY]);
+        assert_eq!(vertex_distortion(&zero, &zero, 2), vec![0.0, 0.0]);
+        assert_eq!(vertex_distortion(&[5.0], &[1.0], 1), vec![0.0]);
         // Scaling both leaves it unchanged.
         let scaled = |m: &[f64]| m.iter().map(|x| 3.0 * x).collect::<Vec<_>>();
         assert_eq!(vertex_distortion(&scaled(&d), &scaled(&t), 2), vec![0.5, 0.5]);

@@ -254,30 +254,9 @@ pub struct EvalReport {
 }
 
 /// Per-vertex metric distortion of a decoding: `δ_i = mean_{j≠i} |D_ij − T_ij| / mean_{k≠l} T_kl`
-/// for its distance matrix `D` and the target `T` (both `n × n` row-major). The mean of `δ` is
-/// the decoding's interpolation error.
-pub fn vertex_distortion(distances: &[f64], target: &[f64], n: usize) -> Vec<f64> {
-    assert_eq!(distances.len(), n * n, "distances must be n × n");
-    assert_eq!(target.len(), n * n, "target must be n × n");
-    if n < 2 {
-        return vec![0.0; n];
-    }
-    let off_diagonal = (n * (n - 1)) as f64;
-    let mean_target: f64 = (0..n)
-        .map(|i| (0..n).filter(|&j| j != i).map(|j| target[i * n + j]).sum::<f64>())
-        .sum::<f64>()
-        / off_diagonal;
-    // A target of all zeros (a collapsed shape) has no scale to be relative to.
-    let scale = if mean_target > 0.0 { 1.0 / mean_target } else { 0.0 };
-    (0..n)
-        .map(|i| {
-            let row = &distances[i * n..(i + 1) * n];
-            let goal = &target[i * n..(i + 1) * n];
-            let sum: f64 = (0..n).filter(|&j| j != i).map(|j| (row[j] - goal[j]).abs()).sum();
-            sum / (n - 1) as f64 * scale
-        })
-        .collect()
-}
+/// for its distance matrix `D` and the target `T` (both `n × n` row-major); the mean of `δ` is
+/// the decoding's interpolation error. The one definition of `limp-apps`, re-exported.
+pub use limp_apps::geodesics::vertex_distortion;
 
 /// The target of an interpolation: `(1 − α) D_g(X_i) + α D_g(X_j)`.
 pub fn interpolated_target(first: &[f32], second: &[f32], alpha: f64) -> Vec<f64> {

@@ -211,8 +211,10 @@ fn helpers_match_their_definitions() {
     );
     assert_eq!(metrics::evenly_spaced(&[0, 1, 2, 3, 4, 5], 3), vec![0, 2, 4]);
     assert_eq!(limp_apps::interpolate::lerp_code(&[0.0, 2.0], &[1.0, 0.0], 0.25), vec![0.25, 1.5]);
-    // Distortion: a zero target gives zero, not NaN.
-    assert_eq!(metrics::vertex_distortion(&[0.0, 1.0, 1.0, 0.0], &[0.0; 4], 2), vec![0.0, 0.0]);
+    // Distortion: a zero target gives infinity where the decoding differs, never NaN.
+    let collapsed = metrics::vertex_distortion(&[0.0, 1.0, 1.0, 0.0], &[0.0; 4], 2);
+    assert_eq!(collapsed, vec![f64::INFINITY, f64::INFINITY]);
+    assert_eq!(metrics::vertex_distortion(&[0.0; 4], &[0.0; 4], 2), vec![0.0, 0.0]);
     let family = family();
     let markdown = limp_eval::report::to_markdown(
         &evaluate(
