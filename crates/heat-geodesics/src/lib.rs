@@ -22,6 +22,14 @@
 //! - [`geodesic_distances`]: the one-off function. [`HeatOptions`], [`TimeStep`], [`Sources`],
 //!   [`DistanceMatrix`], [`HeatError`].
 //! - [`cholesky`]: the sparse SPD factorization trait and its faer and nalgebra-sparse backends.
+//! - [`zeroed_values`]: the huge-page-advised zeroed buffer the all-pairs matrices use.
+//!
+//! # Speed
+//! Sources are solved in panels of 32 columns, SIMD across the columns, one panel per worker
+//! at a time. A panel's sources are neighbours in the factor's order, so the heat solve's
+//! forward substitution visits only the columns the elimination tree reaches from them. On a
+//! 2-core machine, all pairs of a 2 562-vertex mesh take about 65 ms forward and 175 ms
+//! forward + VJP.
 //!
 //! # Example
 //! ```
