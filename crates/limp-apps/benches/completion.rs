@@ -5,7 +5,7 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use limp_apps::complete::{CompletionOptions, complete};
 use limp_apps::nearest::NearestNeighbors;
-use limp_apps::{AppError, ShapeModel};
+use limp_apps::{AppError, LatentModel, ShapeModel};
 use limp_model::LatentSplit;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -48,21 +48,24 @@ impl LinearModel {
     }
 }
 
-impl ShapeModel for LinearModel {
-    fn num_vertices(&self) -> usize {
-        self.base.len()
-    }
+impl LatentModel for LinearModel {
     fn latent_split(&self) -> LatentSplit {
         LatentSplit { intrinsic: 2, extrinsic: 2 }
-    }
-    fn faces(&self) -> &[[u32; 3]] {
-        &self.faces
     }
     fn encode(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, AppError> {
         Ok(shapes.iter().map(|_| vec![0.0; 4]).collect())
     }
     fn decode(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, AppError> {
         Ok(codes.iter().map(|c| self.decode_one(c)).collect())
+    }
+}
+
+impl ShapeModel for LinearModel {
+    fn num_vertices(&self) -> usize {
+        self.base.len()
+    }
+    fn faces(&self) -> &[[u32; 3]] {
+        &self.faces
     }
     fn decode_vjp(
         &mut self,

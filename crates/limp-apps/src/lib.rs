@@ -8,8 +8,9 @@
 //! material (sampling, shape completion after Litany et al., CVPR 2018).
 //!
 //! # Principal items
-//! - [`ShapeModel`]: what the applications need of a model (encode, decode, the decoder's VJP);
-//!   implemented for [`limp_train::TrainedModel`], a run opened from its directory.
+//! - [`LatentModel`] (encode, decode) and [`ShapeModel`] (plus faces and the decoder's VJP): what
+//!   the evaluation and the applications need of a model; implemented for
+//!   [`limp_train::TrainedModel`], a run opened from its directory.
 //! - [`interpolate`](interpolate::interpolate): decodings at `(1−α) z_A + α z_B`, aligned for
 //!   viewing, with per-vertex distortion against `(1−α) D_g(A) + α D_g(B)`.
 //! - [`transfer`](transfer::transfer): `dec(z_int(A) | z_ext(B))`, style and pose
@@ -78,4 +79,4 @@ pub mod shapes;
 pub mod transfer;
 
 pub use error::AppError;
-pub use model::ShapeModel;
+pub use model::{LatentModel, ShapeModel};

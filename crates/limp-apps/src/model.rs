@@ -11,22 +11,28 @@ use limp_train::TrainedModel;
 
 use crate::error::{AppError, check_finite, check_points};
 
-/// A trained shape autoencoder: codes `z = (z_int | z_ext)` ↔ shapes of a fixed connectivity.
-pub trait ShapeModel {
-    /// Vertices N of every shape.
-    fn num_vertices(&self) -> usize;
+/// Codes `z = (z_int | z_ext)` ↔ shapes in point-wise correspondence: what the evaluation
+/// (`limp-eval`) needs of a model, and the base of [`ShapeModel`].
+pub trait LatentModel {
     /// The latent split `(z_int | z_ext)`.
     fn latent_split(&self) -> LatentSplit;
+    /// One code per shape (the encoder's mean μ; no sampling).
+    fn encode(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, AppError>;
+    /// One shape per code.
+    fn decode(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, AppError>;
+}
+
+/// A trained shape autoencoder of a fixed connectivity: a [`LatentModel`] that also knows its
+/// faces and pulls cotangents of decodings back to codes.
+pub trait ShapeModel: LatentModel {
+    /// Vertices N of every shape.
+    fn num_vertices(&self) -> usize;
     /// Latent width L.
     fn latent_size(&self) -> usize {
         self.latent_split().total()
     }
     /// The faces that mesh every decoding (and every input shape).
     fn faces(&self) -> &[[u32; 3]];
-    /// One code per shape (the encoder's mean μ; no sampling).
-    fn encode(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, AppError>;
-    /// One shape of N vertices per code.
-    fn decode(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, AppError>;
     /// Decodes one code and returns the decoded points and `∂⟨points_bar, decode(z)⟩/∂z`.
     fn decode_vjp(
         &mut self,
@@ -35,17 +41,9 @@ pub trait ShapeModel {
     ) -> Result<(Vec<[f64; 3]>, Vec<f64>), AppError>;
 }
 
-impl ShapeModel for TrainedModel {
-    fn num_vertices(&self) -> usize {
-        TrainedModel::num_vertices(self)
-    }
-
+impl LatentModel for TrainedModel {
     fn latent_split(&self) -> LatentSplit {
         TrainedModel::latent_split(self)
-    }
-
-    fn faces(&self) -> &[[u32; 3]] {
-        TrainedModel::faces(self)
     }
 
     fn encode(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, AppError> {
@@ -54,6 +52,16 @@ impl ShapeModel for TrainedModel {
 
     fn decode(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, AppError> {
         Ok(TrainedModel::decode(self, codes)?)
+    }
+}
+
+impl ShapeModel for TrainedModel {
+    fn num_vertices(&self) -> usize {
+        TrainedModel::num_vertices(self)
+    }
+
+    fn faces(&self) -> &[[u32; 3]] {
+        TrainedModel::faces(self)
     }
 
     fn decode_vjp(

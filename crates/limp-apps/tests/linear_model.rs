@@ -6,7 +6,7 @@
 use limp_apps::complete::{CompletionOptions, complete};
 use limp_apps::interpolate::{InterpolationOptions, interpolate};
 use limp_apps::transfer::transfer;
-use limp_apps::{AppError, ShapeModel};
+use limp_apps::{AppError, LatentModel, ShapeModel};
 use limp_model::LatentSplit;
 use limp_train::align::{Reflections, RigidMotion, aligned_mean_distance, mean_point_distance};
 use rand::{Rng, SeedableRng};
@@ -60,15 +60,9 @@ fn dot(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     a.iter().zip(b).map(|(p, q)| p[0] * q[0] + p[1] * q[1] + p[2] * q[2]).sum()
 }
 
-impl ShapeModel for LinearModel {
-    fn num_vertices(&self) -> usize {
-        self.base.len()
-    }
+impl LatentModel for LinearModel {
     fn latent_split(&self) -> LatentSplit {
         self.split
-    }
-    fn faces(&self) -> &[[u32; 3]] {
-        &self.faces
     }
     fn encode(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, AppError> {
         // Normal equations G z = r, G_kl = ⟨W_k, W_l⟩, r_k = ⟨W_k, X − B⟩, by Gauss–Jordan.
@@ -109,6 +103,15 @@ impl ShapeModel for LinearModel {
     }
     fn decode(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, AppError> {
         Ok(codes.iter().map(|c| self.decode_one(c)).collect())
+    }
+}
+
+impl ShapeModel for LinearModel {
+    fn num_vertices(&self) -> usize {
+        self.base.len()
+    }
+    fn faces(&self) -> &[[u32; 3]] {
+        &self.faces
     }
     fn decode_vjp(
         &mut self,

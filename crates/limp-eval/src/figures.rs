@@ -83,11 +83,11 @@ pub fn interpolation_sequence(
 ) -> Result<Vec<SequenceFrame>, EvalError> {
     let n = data.num_vertices();
     let (a, b) = (&data.shapes[i], &data.shapes[j]);
-    let codes = model.encode_shapes(&[&a.positions, &b.positions])?;
+    let codes = model.encode(&[&a.positions, &b.positions])?;
     let alphas: Vec<f64> = (0..steps).map(|k| k as f64 / (steps.max(2) - 1) as f64).collect();
     let interpolated: Vec<Vec<f32>> =
         alphas.iter().map(|&alpha| lerp_code(&codes[0], &codes[1], alpha)).collect();
-    let decodings = model.decode_codes(&interpolated)?;
+    let decodings = model.decode(&interpolated)?;
     let b_aligned = align(&b.positions, &a.positions, Reflections::Allow).apply_all(&b.positions);
     let mut solver = HeatGeodesicSolver::new(n, &data.faces, heat.clone())
         .map_err(|e| EvalError::Data { message: format!("the shared faces: {e}") })?;
@@ -206,14 +206,14 @@ pub fn write_style_pose_grid(
     let styles = labels(data, options.grid_max, |k| data.shapes[k].style.clone());
     let poses = labels(data, options.grid_max, |k| data.shapes[k].pose.clone());
     let inputs: Vec<&[[f64; 3]]> = data.shapes.iter().map(|s| s.positions.as_slice()).collect();
-    let codes = model.encode_shapes(&inputs)?;
+    let codes = model.encode(&inputs)?;
     let split = model.latent_split();
     let swapped: Vec<Vec<f32>> = styles
         .iter()
         .flat_map(|&(_, s)| poses.iter().map(move |&(_, p)| (s, p)))
         .map(|(s, p)| swap_code(&codes[s], &codes[p], split))
         .collect();
-    let decodings = model.decode_codes(&swapped)?;
+    let decodings = model.decode(&swapped)?;
     // Each decoding aligned to its style's shape, so rows share an orientation.
     let aligned: Vec<Vec<[f64; 3]>> = decodings
         .iter()

@@ -42,6 +42,9 @@ pub enum EvalError {
     /// Opening, encoding or decoding with the trained model failed.
     #[error(transparent)]
     Train(#[from] limp_train::TrainError),
+    /// The model refused a shape or code (wrong size, not finite) or failed to encode/decode.
+    #[error(transparent)]
+    Model(#[from] limp_apps::AppError),
     /// Writing an output failed.
     #[error("{path}: {source}")]
     Io {

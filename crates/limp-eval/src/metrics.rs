@@ -11,31 +11,12 @@ use crate::EvalError;
 use heat_geodesics::{HeatGeodesicSolver, Sources};
 use limp_apps::interpolate::lerp_code;
 use limp_apps::transfer::swap_code;
-use limp_model::LatentSplit;
 use limp_train::align::{Reflections, align, mean_point_distance};
 use serde::{Deserialize, Serialize};
 
-/// A model that maps shapes to latent codes and back (a trained LIMP run, or a test oracle).
-pub trait LatentModel {
-    /// The split of a code into `(z_int | z_ext)`.
-    fn latent_split(&self) -> LatentSplit;
-    /// Encodes shapes (in correspondence with the data) into one code each.
-    fn encode_shapes(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, EvalError>;
-    /// Decodes codes into shapes.
-    fn decode_codes(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, EvalError>;
-}
-
-impl LatentModel for limp_train::TrainedModel {
-    fn latent_split(&self) -> LatentSplit {
-        limp_train::TrainedModel::latent_split(self)
-    }
-    fn encode_shapes(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, EvalError> {
-        Ok(self.encode(shapes)?)
-    }
-    fn decode_codes(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, EvalError> {
-        Ok(self.decode(codes)?)
-    }
-}
+/// A model that maps shapes to latent codes and back (a trained LIMP run, or a test oracle):
+/// `limp-apps`' trait, implemented there for [`limp_train::TrainedModel`].
+pub use limp_apps::LatentModel;
 
 /// One shape of the evaluation data.
 #[derive(Debug, Clone, PartialEq)]
@@ -360,12 +341,12 @@ pub fn evaluate(
     }
     let split = model.latent_split();
     let inputs: Vec<&[[f64; 3]]> = data.shapes.iter().map(|s| s.positions.as_slice()).collect();
-    let codes = model.encode_shapes(&inputs)?;
+    let codes = model.encode(&inputs)?;
     let diameters: Vec<f64> = data.shapes.iter().map(|s| diameter(&s.positions)).collect();
     let percent = |distance: f64, k: usize| 100.0 * distance / diameters[k].max(f64::MIN_POSITIVE);
 
     // ---- Reconstruction -------------------------------------------------------------------
-    let reconstructions = model.decode_codes(&codes)?;
+    let reconstructions = model.decode(&codes)?;
     let reconstruction: Vec<ShapeError> = data
         .shapes
         .iter()
@@ -392,7 +373,7 @@ pub fn evaluate(
     for &(i, j) in &pairs {
         let interpolated: Vec<Vec<f32>> =
             options.alphas.iter().map(|&alpha| lerp_code(&codes[i], &codes[j], alpha)).collect();
-        let decodings = model.decode_codes(&interpolated)?;
+        let decodings = model.decode(&interpolated)?;
         for (&alpha, decoding) in options.alphas.iter().zip(&decodings) {
             let Ok(distances) = solver.distances(decoding, &Sources::All) else {
                 failed_decodings += 1;
@@ -422,7 +403,7 @@ pub fn evaluate(
     let triples = evenly_spaced(&disentanglement_triples(data), options.max_disentanglement_pairs);
     let swapped: Vec<Vec<f32>> =
         triples.iter().map(|&(i, j, _)| swap_code(&codes[i], &codes[j], split)).collect();
-    let swapped_decodings = model.decode_codes(&swapped)?;
+    let swapped_decodings = model.decode(&swapped)?;
     let disentanglement: Vec<SwapSample> = triples
         .iter()
         .zip(&swapped_decodings)

@@ -3,8 +3,9 @@
 //! zero; a model that mixes the two blocks is caught.
 
 use heat_geodesics::Sources;
+use limp_apps::AppError;
 use limp_eval::metrics::{self, EvalShape, aligned_distance, diameter};
-use limp_eval::{EvalData, EvalError, EvalOptions, EvalSplit, LatentModel, evaluate};
+use limp_eval::{EvalData, EvalOptions, EvalSplit, LatentModel, evaluate};
 use limp_model::LatentSplit;
 
 const STYLES: [f64; 3] = [1.0, 1.35, 1.7];
@@ -70,7 +71,7 @@ impl LatentModel for Oracle<'_> {
     fn latent_split(&self) -> LatentSplit {
         LatentSplit { intrinsic: 1, extrinsic: 1 }
     }
-    fn encode_shapes(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, EvalError> {
+    fn encode(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, AppError> {
         Ok(shapes
             .iter()
             .map(|x| {
@@ -79,7 +80,7 @@ impl LatentModel for Oracle<'_> {
             })
             .collect())
     }
-    fn decode_codes(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, EvalError> {
+    fn decode(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, AppError> {
         Ok(codes
             .iter()
             .map(|z| {
@@ -128,7 +129,7 @@ fn interpolation_error_follows_its_definition() {
         let (i, j) = (index(&sample.first), index(&sample.second));
         assert!(!family.data.shapes[i].test && !family.data.shapes[j].test);
         let codes = oracle
-            .encode_shapes(&[&family.data.shapes[i].positions, &family.data.shapes[j].positions])
+            .encode(&[&family.data.shapes[i].positions, &family.data.shapes[j].positions])
             .unwrap();
         let code: Vec<f32> = (0..2)
             .map(|k| {
@@ -136,7 +137,7 @@ fn interpolation_error_follows_its_definition() {
                     as f32
             })
             .collect();
-        let decoded = oracle.decode_codes(&[code]).unwrap().remove(0);
+        let decoded = oracle.decode(&[code]).unwrap().remove(0);
         let d =
             heat_geodesics::geodesic_distances(&decoded, &family.data.faces, &Sources::All, &heat)
                 .unwrap()

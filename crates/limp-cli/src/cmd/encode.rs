@@ -2,7 +2,7 @@
 //! preview of inputs above reconstructions.
 
 use anyhow::Result;
-use limp_apps::ShapeModel;
+use limp_apps::LatentModel;
 use limp_apps::codes::{LatentCodes, NamedCode};
 use limp_apps::output::{Panel, aligned_for_viewing, preview, save_png, write_shape};
 use limp_train::align::{Reflections, aligned_mean_distance};
@@ -24,10 +24,10 @@ pub fn run(args: Args) -> Result<()> {
     let mut model = open(&args.run)?;
     let shapes = args.shapes.iter().map(|s| shape(&model, s)).collect::<Result<Vec<_>>>()?;
     let positions: Vec<&[[f64; 3]]> = shapes.iter().map(|s| s.positions.as_slice()).collect();
-    let codes = ShapeModel::encode(&mut model, &positions)?;
+    let codes = LatentModel::encode(&mut model, &positions)?;
     // Decodings come out in the decoder's own frame; they are shown and written rigidly
     // aligned to their inputs.
-    let reconstructions: Vec<Vec<[f64; 3]>> = ShapeModel::decode(&mut model, &codes)?
+    let reconstructions: Vec<Vec<[f64; 3]>> = LatentModel::decode(&mut model, &codes)?
         .iter()
         .zip(&shapes)
         .map(|(x, s)| aligned_for_viewing(x, &s.positions))

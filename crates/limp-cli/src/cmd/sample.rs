@@ -2,7 +2,7 @@
 //! their per-dimension mean and standard deviation; the LIMP supplementary used sigma = 3).
 
 use anyhow::Result;
-use limp_apps::ShapeModel;
+use limp_apps::LatentModel;
 use limp_apps::codes::{LatentCodes, NamedCode};
 use limp_apps::output::{Panel, aligned_for_viewing, preview, save_png, write_shape};
 use limp_apps::sample::{CodeStatistics, sample_codes};
@@ -33,7 +33,7 @@ pub fn run(args: Args) -> Result<()> {
     let codes = sample_codes(&statistics, args.count, args.sigma, args.seed)?;
     // Written rigidly aligned to the run's template (the decoder's frame is arbitrary).
     let reference = template(&args.run)?;
-    let decoded: Vec<Vec<[f64; 3]>> = ShapeModel::decode(&mut model, &codes)?
+    let decoded: Vec<Vec<[f64; 3]>> = LatentModel::decode(&mut model, &codes)?
         .iter()
         .map(|x| aligned_for_viewing(x, &reference))
         .collect();

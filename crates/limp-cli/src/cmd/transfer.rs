@@ -3,7 +3,7 @@
 //! decodings between four shapes (Fig. 1).
 
 use anyhow::{Result, bail};
-use limp_apps::ShapeModel;
+use limp_apps::LatentModel;
 use limp_apps::output::{Panel, aligned_for_viewing, preview, save_png, write_shape};
 use limp_apps::transfer::{bilinear_grid, transfer};
 
@@ -78,7 +78,7 @@ pub fn run(args: Args) -> Result<()> {
         }
         let shapes = corners.iter().map(|s| shape(&model, s)).collect::<Result<Vec<_>>>()?;
         let positions: Vec<&[[f64; 3]]> = shapes.iter().map(|s| s.positions.as_slice()).collect();
-        let codes = ShapeModel::encode(&mut model, &positions)?;
+        let codes = LatentModel::encode(&mut model, &positions)?;
         let decoded: Vec<Vec<[f64; 3]>> = bilinear_grid(
             &mut model,
             [&codes[0], &codes[1], &codes[2], &codes[3]],
