@@ -783,6 +783,40 @@ mod tests {
     }
 
     #[test]
+    fn many_panels_give_the_results_of_one() {
+        // Panels take the sources in the factor's order, not the caller's; rows and gradients
+        // must still land where the caller put the sources. One panel of 256 columns is the
+        // reference: its columns are in the same order, without any panel boundary.
+        let (positions, faces) = bumpy_sphere(9, 14);
+        let n = positions.len();
+        let subset = Sources::Vertices(vec![100, 3, 57, 3, 0, 127, 64, 12, 99, 31, 45]);
+        for robust in [false, true] {
+            for sources in [Sources::All, subset.clone()] {
+                let outcome = |chunk_columns: usize| {
+                    let options = HeatOptions { robust, chunk_columns, ..Default::default() };
+                    let mut solver = HeatGeodesicSolver::new(n, &faces, options).unwrap();
+                    let (distances, state) = solver.forward(&positions, &sources).unwrap();
+                    let bar: Vec<f64> =
+                        (0..distances.values.len()).map(|i| ((i * 7) % 13) as f64 - 6.0).collect();
+                    (distances.values, state.vjp(&bar).unwrap().positions)
+                };
+                let (one_distances, one_gradient) = outcome(256);
+                for chunk_columns in [3, 8, 32] {
+                    let (distances, gradient) = outcome(chunk_columns);
+                    assert_eq!(distances, one_distances, "{robust} {sources:?} {chunk_columns}");
+                    let scale = one_gradient.iter().flatten().fold(0.0f64, |m, g| m.max(g.abs()));
+                    for (g, h) in gradient.iter().flatten().zip(one_gradient.iter().flatten()) {
+                        assert!(
+                            (g - h).abs() <= 1e-12 * scale,
+                            "{robust} {chunk_columns}: {g} vs {h}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn every_worker_of_the_pool_takes_items() {
         // The first item waits (up to 20 s) until an item has run on another thread: a helper
         // that ran every item on one worker fails here instead of being slow.
