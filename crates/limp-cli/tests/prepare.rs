@@ -443,3 +443,47 @@ fn a_non_empty_output_that_is_no_dataset_needs_force() {
     assert!(stderr(&run).contains("overlap"), "{}", stderr(&run));
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+#[test]
+fn procedural_pose_amplitude_scales_the_articulations() {
+    // Amplitude 0: every pose of a style is its rest pose, so the shapes of a style coincide;
+    // the default amplitude moves them apart; an amplitude out of range is named.
+    let dir = scratch("amplitude");
+    let shapes = |amplitude: &str| -> Vec<TriMesh> {
+        let out = dir.join(format!("amplitude-{amplitude}"));
+        let output = limp(&[
+            "prepare",
+            "--procedural",
+            "--styles",
+            "1",
+            "--poses",
+            "3",
+            "--pose-amplitude",
+            amplitude,
+            "--out",
+            text(&out),
+        ]);
+        assert!(output.status.success(), "{}", stderr(&output));
+        (0..3).map(|p| read_mesh(&out.join(format!("style000_pose{p:03}.ply"))).unwrap()).collect()
+    };
+    let largest_gap = |meshes: &[TriMesh]| {
+        let first = &meshes[0].positions;
+        meshes[1..]
+            .iter()
+            .flat_map(|m| m.positions.iter().zip(first))
+            .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).powi(2)).sum::<f64>().sqrt())
+            .fold(0.0f64, f64::max)
+    };
+    assert!(largest_gap(&shapes("0")) < 1e-12, "amplitude 0 keeps the rest pose");
+    assert!(largest_gap(&shapes("1")) > 0.05, "amplitude 1 articulates");
+    let refused = limp(&[
+        "prepare",
+        "--procedural",
+        "--pose-amplitude",
+        "2",
+        "--out",
+        text(&dir.join("refused")),
+    ]);
+    assert!(!refused.status.success());
+    assert!(stderr(&refused).contains("pose_amplitude"), "{}", stderr(&refused));
+}

@@ -123,6 +123,10 @@ pub struct Args {
     /// --procedural: seed of the styles and poses.
     #[arg(long, default_value_t = 0, conflicts_with = "from")]
     pub seed: u64,
+    /// --procedural: scale of every joint's angle range (1: the largest single-joint bend is
+    /// 40°; 0: every pose is the rest pose; at most 1.5).
+    #[arg(long, default_value_t = 1.0, conflicts_with = "from")]
+    pub pose_amplitude: f64,
 }
 
 /// The naming conventions of `--from` directories (see `limp_data::scan_*`).
@@ -188,6 +192,7 @@ fn run_procedural(args: &Args) -> Result<()> {
         num_styles: args.styles,
         num_poses: args.poses,
         test_poses: args.test_poses,
+        pose_amplitude: args.pose_amplitude,
         template: TemplateOptions {
             target_vertices: args.vertices.unwrap_or(1000),
             ..TemplateOptions::default()
