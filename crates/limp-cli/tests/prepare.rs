@@ -464,7 +464,7 @@ fn procedural_pose_amplitude_scales_the_articulations() {
             text(&out),
         ]);
         assert!(output.status.success(), "{}", stderr(&output));
-        (0..3).map(|p| read_mesh(&out.join(format!("style000_pose{p:03}.ply"))).unwrap()).collect()
+        (0..3).map(|p| read_mesh(out.join(format!("style000_pose{p:03}.ply"))).unwrap()).collect()
     };
     let largest_gap = |meshes: &[TriMesh]| {
         let first = &meshes[0].positions;
