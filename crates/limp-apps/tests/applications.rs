@@ -157,15 +157,19 @@ fn cut_and_move(shape: &[[f64; 3]], normal: [f64; 3], seed: u64) -> Vec<[f64; 3]
     moved
 }
 
+/// The codes of the fixture's training shapes, without their names.
+fn training_code_vectors(
+    model: &mut limp_train::TrainedModel,
+    data: &std::path::Path,
+) -> Vec<Vec<f32>> {
+    training_codes(model, data).unwrap().into_iter().map(|(_, code)| code).collect()
+}
+
 #[test]
 fn completion_of_a_cut_view_beats_the_mean_shape() {
     let fixture = common::fixture();
     let mut model = fixture.open();
-    let codes: Vec<Vec<f32>> = training_codes(&mut model, &fixture.data_dir)
-        .unwrap()
-        .into_iter()
-        .map(|(_, c)| c)
-        .collect();
+    let codes = training_code_vectors(&mut model, &fixture.data_dir);
     let mean_code = CodeStatistics::from_codes(&codes).unwrap().mean_code();
     let mean_shape = model.decode(&[mean_code]).unwrap().remove(0);
     let mut report = Vec::new();
@@ -207,11 +211,7 @@ fn completion_of_a_cut_view_beats_the_mean_shape() {
 fn sampling_is_seeded_and_its_spread_scales_with_sigma() {
     let fixture = common::fixture();
     let mut model = fixture.open();
-    let codes: Vec<Vec<f32>> = training_codes(&mut model, &fixture.data_dir)
-        .unwrap()
-        .into_iter()
-        .map(|(_, c)| c)
-        .collect();
+    let codes = training_code_vectors(&mut model, &fixture.data_dir);
     let statistics = CodeStatistics::from_codes(&codes).unwrap();
     let spread = |sigma: f64, model: &mut limp_train::TrainedModel| {
         let samples = sample_codes(&statistics, 16, sigma, 9).unwrap();
