@@ -4,31 +4,14 @@
 //! printed numbers are there. (The quality of the results is tested in `limp-apps`.)
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+mod common;
+use common::{limp_ok, scratch, stderr, stdout, text};
 
 use limp_data::{ProceduralOptions, TemplateOptions};
 use limp_mesh::{TriMesh, read_mesh, read_ply_with_colors};
 use limp_train::TrainConfig;
 use limp_train::schedule::{Phase, Schedule, TermWeights};
-
-fn limp(args: &[&str]) -> Output {
-    let output =
-        Command::new(env!("CARGO_BIN_EXE_limp")).args(args).output().expect("the binary runs");
-    assert!(
-        output.status.success(),
-        "limp {args:?} failed:\n{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    output
-}
-
-fn text(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-fn stdout(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
 
 fn is_png(path: &Path) -> bool {
     std::fs::read(path).is_ok_and(|bytes| bytes.starts_with(b"\x89PNG"))
@@ -64,20 +47,18 @@ fn trained_run(root: &Path) -> (PathBuf, PathBuf) {
     let config_path = root.join("train.toml");
     std::fs::write(&config_path, config.to_toml()).unwrap();
     let run = root.join("run");
-    limp(&["train", "--config", text(&config_path), "--data", text(&data), "--out", text(&run)]);
+    limp_ok(&["train", "--config", text(&config_path), "--data", text(&data), "--out", text(&run)]);
     (data, run)
 }
 
 #[test]
 fn every_application_subcommand_writes_meshes_and_a_preview() {
-    let root = std::env::temp_dir().join(format!("limp-cli-apps-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&root);
-    std::fs::create_dir_all(&root).unwrap();
+    let root = scratch("apps");
     let (data, run) = trained_run(&root);
     let out = |name: &str| root.join(name);
 
     // === encode → codes.json / codes.npy, reconstructions; decode reads them back.
-    let printed = stdout(&limp(&[
+    let printed = stdout(&limp_ok(&[
         "encode",
         text(&run),
         "style000_pose000",
@@ -95,7 +76,7 @@ fn every_application_subcommand_writes_meshes_and_a_preview() {
     );
     for codes in ["codes.json", "codes.npy"] {
         let dir = out(&format!("decode-{codes}"));
-        limp(&[
+        limp_ok(&[
             "decode",
             text(&run),
             text(&out("encode").join(codes)),
@@ -116,7 +97,7 @@ fn every_application_subcommand_writes_meshes_and_a_preview() {
     }
 
     // === interpolate: coloured PLYs and the interpolation error.
-    let printed = stdout(&limp(&[
+    let printed = stdout(&limp_ok(&[
         "interpolate",
         text(&run),
         "style000_pose000",
@@ -132,7 +113,7 @@ fn every_application_subcommand_writes_meshes_and_a_preview() {
     assert!(is_png(&out("interpolate").join("interpolate.png")));
 
     // === transfer with a grid.
-    limp(&[
+    limp_ok(&[
         "transfer",
         text(&run),
         "--style",
@@ -161,7 +142,7 @@ fn every_application_subcommand_writes_meshes_and_a_preview() {
     );
 
     // === sample.
-    let printed = stdout(&limp(&[
+    let printed = stdout(&limp_ok(&[
         "sample",
         text(&run),
         "--count",
@@ -196,7 +177,7 @@ fn every_application_subcommand_writes_meshes_and_a_preview() {
         .collect();
     let partial = root.join("partial.obj");
     limp_mesh::write_mesh(&partial, &TriMesh::new(kept, faces)).unwrap();
-    let printed = stdout(&limp(&[
+    let printed = stdout(&limp_ok(&[
         "complete",
         text(&run),
         text(&partial),
@@ -215,24 +196,19 @@ fn every_application_subcommand_writes_meshes_and_a_preview() {
     assert!(is_png(&out("complete").join("complete.png")));
 
     // === A shape name the dataset does not have is reported by name.
-    let failed = Command::new(env!("CARGO_BIN_EXE_limp"))
-        .args(["encode", text(&run), "no_such_shape", "-o", text(&out("bad"))])
-        .output()
-        .unwrap();
+    let failed = common::limp(&["encode", text(&run), "no_such_shape", "-o", text(&out("bad"))]);
     assert!(!failed.status.success());
-    assert!(String::from_utf8_lossy(&failed.stderr).contains("no_such_shape"));
+    assert!(stderr(&failed).contains("no_such_shape"));
     let _ = std::fs::remove_dir_all(&root);
 }
 
 /// `limp eval` on the same kind of run: the report, its definitions and the figures.
 #[test]
 fn eval_writes_the_report_with_definitions_and_the_figures() {
-    let root = std::env::temp_dir().join(format!("limp-cli-eval-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&root);
-    std::fs::create_dir_all(&root).unwrap();
+    let root = scratch("eval");
     let (_, run) = trained_run(&root);
     let out = root.join("eval");
-    let printed = stdout(&limp(&["eval", "--run", text(&run), "--out", text(&out)]));
+    let printed = stdout(&limp_ok(&["eval", "--run", text(&run), "--out", text(&out)]));
     for definition in [
         limp_eval::report::INTERPOLATION_DEFINITION,
         limp_eval::report::DISENTANGLEMENT_DEFINITION,
@@ -276,13 +252,10 @@ fn eval_writes_the_report_with_definitions_and_the_figures() {
 
     // Without figures nothing but the report; a missing run is named.
     let bare = root.join("bare");
-    limp(&["eval", "--run", text(&run), "--out", text(&bare), "--no-figures"]);
+    limp_ok(&["eval", "--run", text(&run), "--out", text(&bare), "--no-figures"]);
     assert!(bare.join("metrics.json").exists() && !bare.join("data.png").exists());
-    let missing = Command::new(env!("CARGO_BIN_EXE_limp"))
-        .args(["eval", "--run", text(&root.join("nope"))])
-        .output()
-        .unwrap();
+    let missing = common::limp(&["eval", "--run", text(&root.join("nope"))]);
     assert!(!missing.status.success());
-    assert!(String::from_utf8_lossy(&missing.stderr).contains("nope"));
+    assert!(stderr(&missing).contains("nope"));
     let _ = std::fs::remove_dir_all(&root);
 }

@@ -1,30 +1,10 @@
 //! Runs the built `limp` binary: `limp decimate` on a mesh and on a collection, and the
 //! messages it gives on bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::{limp, scratch, stderr, text};
 
 use limp_mesh::{TriMesh, generators, read_mesh, write_mesh};
-
-/// A fresh scratch directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("limp-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn limp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_limp")).args(args).output().expect("the binary runs")
-}
-
-fn text(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-fn stderr(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stderr).into_owned()
-}
 
 #[test]
 fn decimates_one_mesh_to_the_exact_count() {

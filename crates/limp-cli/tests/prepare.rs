@@ -4,37 +4,15 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+mod common;
+use common::{limp, scratch, stderr, stdout, text};
 
 use limp_data::{
     DatasetManifest, ProceduralFamily, ProceduralOptions, ShapeEntry, Split, TemplateOptions,
     write_shape,
 };
 use limp_mesh::{TriMesh, read_mesh};
-
-/// A fresh scratch directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("limp-cli-prepare-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn limp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_limp")).args(args).output().expect("the binary runs")
-}
-
-fn text(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-fn stdout(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
-
-fn stderr(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stderr).into_owned()
-}
 
 /// A procedural family on a small template (about 800 vertices: big enough to decimate, small
 /// enough that every test stays quick).
