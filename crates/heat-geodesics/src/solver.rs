@@ -149,8 +149,9 @@ impl HeatGeodesicSolver {
         self.check_symmetrize(sources)?;
         let operators = self.current.as_ref().ok_or(HeatError::NotPrefactored)?;
         let sources = sources.resolve(operators.num_vertices)?;
+        let order = processing_order(&operators.pattern.inverse, &sources);
         let (distances, _) =
-            run_forward(operators, &self.options, self.pool.as_deref(), sources, None)?;
+            run_forward(operators, &self.options, self.pool.as_deref(), sources, &order, None)?;
         Ok(distances)
     }
 
@@ -175,11 +176,12 @@ impl HeatGeodesicSolver {
         self.prefactor(positions)?;
         let operators = Arc::clone(self.current.as_ref().expect("prefactor succeeded"));
         let resolved = sources.resolve(operators.num_vertices)?;
-        let kept = Some((self.recycled.take(), self.recycled.take()));
-        let (distances, stored) =
-            run_forward(&operators, &self.options, self.pool.as_deref(), resolved.clone(), kept)?;
-        let (heat, poisson) = stored.expect("forward keeps the panels");
         let order = processing_order(&operators.pattern.inverse, &resolved);
+        let kept = Some((self.recycled.take(), self.recycled.take()));
+        let pool = self.pool.as_deref();
+        let (distances, stored) =
+            run_forward(&operators, &self.options, pool, resolved.clone(), &order, kept)?;
+        let (heat, poisson) = stored.expect("forward keeps the panels");
         let state = HeatState {
             operators,
             topology: Arc::clone(&self.topology),
@@ -351,13 +353,14 @@ fn lane_of(column: usize) -> (usize, usize) {
 
 type StoredPanels = Option<(LaneBuffer, LaneBuffer)>;
 
-/// Forward over all panels; with `keep` (two buffers to reuse, any contents), also returns the
-/// `U` and `Φ` panels in them.
+/// Forward over all panels, which take the sources in `order` ([`processing_order`]); with
+/// `keep` (two buffers to reuse, any contents), also returns the `U` and `Φ` panels in them.
 fn run_forward(
     operators: &Operators,
     options: &HeatOptions,
     pool: Option<&rayon::ThreadPool>,
     sources: Vec<u32>,
+    order: &[usize],
     keep: StoredPanels,
 ) -> Result<(DistanceMatrix, StoredPanels), HeatError> {
     let n = operators.num_vertices;
@@ -370,7 +373,6 @@ fn run_forward(
     let (columns, blocks) = panel_shape(options, k);
     let panel_len = n * blocks;
     let num_panels = k.div_ceil(columns);
-    let order = processing_order(&operators.pattern.inverse, &sources);
     let ordered_sources: Vec<u32> = order.iter().map(|&i| sources[i]).collect();
     // The distance rows in the panels' order (disjoint borrows of `values`).
     let mut rows: Vec<Option<&mut [f64]>> = values.chunks_mut(n).map(Some).collect();
@@ -517,12 +519,13 @@ impl HeatState {
         }
         let num_slots = operators.stiffness.len();
         let num_faces = operators.areas.len();
+        let zeros = || BackwardSums {
+            poisson_bar: vec![0.0; num_slots],
+            heat_bar: vec![0.0; num_slots],
+            faces: FaceBars::zeros(num_faces),
+        };
         let sums = if k == 0 {
-            BackwardSums {
-                poisson_bar: vec![0.0; num_slots],
-                heat_bar: vec![0.0; num_slots],
-                faces: FaceBars::zeros(num_faces),
-            }
+            zeros()
         } else {
             // === Symmetrization: D̄ ← (D̄ + D̄ᵀ)/2.
             let symmetric;
@@ -537,11 +540,6 @@ impl HeatState {
             let (columns, blocks) = panel_shape(&self.options, k);
             let panel_len = n * blocks;
             let num_panels = k.div_ceil(columns);
-            let zeros = || BackwardSums {
-                poisson_bar: vec![0.0; num_slots],
-                heat_bar: vec![0.0; num_slots],
-                faces: FaceBars::zeros(num_faces),
-            };
             // D̄'s rows and the sources in the panels' order.
             let ordered_bar: Vec<&[f64]> =
                 self.order.iter().map(|&i| &distances_bar[i * n..(i + 1) * n]).collect();
