@@ -4,7 +4,9 @@
 //! seed, and writes the comparison table.
 
 use crate::prepare::prepare_procedural;
-use crate::train::{DEFAULT_CONFIG, DEFAULT_DATASET, QUICK_CONFIG, build_limp, run, target_dir};
+use crate::train::{
+    DEFAULT_DATASET, FAUST_CONFIG, build_limp, dataset_recipe, recipe_text, run, target_dir,
+};
 use anyhow::{Context, Result, bail};
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -25,6 +27,8 @@ pub struct EvalArgs {
     ablation: bool,
     quick: bool,
     out: Option<PathBuf>,
+    recipe: Option<String>,
+    split: Option<String>,
 }
 
 impl EvalArgs {
@@ -41,8 +45,10 @@ impl EvalArgs {
                 "--out" => out.out = Some(value("--out")?.into()),
                 "--ablation" => out.ablation = true,
                 "--quick" => out.quick = true,
+                "--recipe" => out.recipe = Some(value("--recipe")?),
+                "--split" => out.split = Some(value("--split")?),
                 other => bail!(
-                    "unknown eval option `{other}` (known: --run RUN_DIR|latest, --data DIR, --ablation, --quick, --out DIR)"
+                    "unknown eval option `{other}` (known: --run RUN_DIR|latest, --data DIR, --ablation, --quick, --recipe NAME, --split test|train|all, --out DIR)"
                 ),
             }
         }
@@ -68,6 +74,9 @@ pub fn eval(root: &Path, args: &EvalArgs) -> Result<()> {
         }
         if let Some(out) = &args.out {
             command.extend(["--out".into(), out.display().to_string()]);
+        }
+        if let Some(split) = &args.split {
+            command.extend(["--split".into(), split.clone()]);
         }
         let command: Vec<&str> = command.iter().map(String::as_str).collect();
         return run(&limp, &command);
@@ -116,7 +125,13 @@ fn ablation(root: &Path, limp: &Path, args: &EvalArgs) -> Result<()> {
             .expect("an unbounded range"),
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let base_config = if args.quick { QUICK_CONFIG } else { DEFAULT_CONFIG };
+    let base_config = match &args.recipe {
+        Some(name) => recipe_text(name)?,
+        None => dataset_recipe(&dataset, args.quick)?,
+    };
+    // FAUST is evaluated as the paper does: on the held-out subjects.
+    let faust = base_config == FAUST_CONFIG;
+    let split = args.split.clone().or_else(|| faust.then(|| "test".to_string()));
     let mut results = Vec::new();
     for (folder, label, priors) in VARIANTS {
         let run_dir = dir.join(folder);
@@ -145,18 +160,20 @@ fn ablation(root: &Path, limp: &Path, args: &EvalArgs) -> Result<()> {
         }
         let train_seconds = started.elapsed().as_secs_f64();
         let eval_dir = run_dir.join("eval");
-        run(
-            limp,
-            &[
-                "eval",
-                "--run",
-                &run_dir.to_string_lossy(),
-                "--out",
-                &eval_dir.to_string_lossy(),
-                "--title",
-                label,
-            ],
-        )?;
+        let mut command = vec![
+            "eval".to_string(),
+            "--run".into(),
+            run_dir.display().to_string(),
+            "--out".into(),
+            eval_dir.display().to_string(),
+            "--title".into(),
+            label.to_string(),
+        ];
+        if let Some(split) = &split {
+            command.extend(["--split".into(), split.clone()]);
+        }
+        let command: Vec<&str> = command.iter().map(String::as_str).collect();
+        run(limp, &command)?;
         let metrics_path = eval_dir.join("metrics.json");
         let text = std::fs::read_to_string(&metrics_path)
             .with_context(|| format!("reading {}", metrics_path.display()))?;
@@ -164,7 +181,10 @@ fn ablation(root: &Path, limp: &Path, args: &EvalArgs) -> Result<()> {
             .with_context(|| format!("parsing {}", metrics_path.display()))?;
         results.push((folder, label, metrics, train_seconds));
     }
-    let table = ablation_table(&results, &dataset, args.quick);
+    let mut table = ablation_table(&results, &dataset, args.quick);
+    if faust {
+        table += PAPER_FAUST_ROWS;
+    }
     let table_path = dir.join("ablation.md");
     std::fs::write(&table_path, &table)
         .with_context(|| format!("writing {}", table_path.display()))?;
@@ -181,6 +201,18 @@ fn ablation(root: &Path, limp: &Path, args: &EvalArgs) -> Result<()> {
     eprintln!("xtask: ablation written to {}", dir.display());
     Ok(())
 }
+
+/// The paper's Table 1 on FAUST (Cosmo et al. 2020), for comparison with a FAUST ablation.
+pub const PAPER_FAUST_ROWS: &str = "
+The paper's Table 1, FAUST row (2 500 vertices; interpolation error: average geodesic
+distortion; disentanglement error: average point-to-point distance, units not stated):
+
+| variant | interpolation error | disentanglement error |
+|---|---|---|
+| VAE | 3.89e-2 | 7.16 |
+| Ours Euc (Euclidean priors) | 5.08e-3 | 4.04 |
+| Ours Geo (LIMP) | 3.82e-3 | 3.48 |
+";
 
 fn number(metrics: &Value, key: &str) -> Option<f64> {
     metrics["report"][key].as_f64()
@@ -246,6 +278,7 @@ differ (`schedule.priors`). Definitions of the metrics: each variant's `eval/eva
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::train::{DEFAULT_CONFIG, QUICK_CONFIG};
 
     #[test]
     fn variants_differ_only_in_their_priors() {

@@ -11,67 +11,69 @@ use std::process::Command;
 /// ~1 000 vertices).
 pub const DEFAULT_DATASET: &str = "limp/data/procedural";
 
-/// The main job's config: the `small` preset on the released schedule at 5 % of its length
-/// (2 500 steps), geodesic terms on 64 sampled source rows per decoded shape.
-pub const DEFAULT_CONFIG: &str = "\
-# cargo xtask train: the default run on the procedural dataset.
-seed = 0
-# The procedural creature stands on the xy plane: z is up (rotation augmentation axis).
-up_axis = 2
+/// The main job's config: the `procedural` recipe of limp-train — the `small` preset on the
+/// released schedule at 5 % of its length (2 500 steps), geodesic terms on 64 sampled source
+/// rows per decoded shape.
+pub const DEFAULT_CONFIG: &str = include_str!("../../crates/limp-train/recipes/procedural.toml");
 
-[model]
-preset = \"small\"
+/// `--quick`: the `procedural-quick` recipe — the same terms and phases at 0.4 % of the
+/// released length (200 steps), fewer sampled rows; for CI and a first look.
+pub const QUICK_CONFIG: &str =
+    include_str!("../../crates/limp-train/recipes/procedural-quick.toml");
 
-[optimizer]
-learning_rate = 5e-4
+/// The recipe for FAUST registrations (`limp prepare --layout faust`).
+pub const FAUST_CONFIG: &str = include_str!("../../crates/limp-train/recipes/faust.toml");
 
-[batch]
-shapes = 8
-interpolation_pairs = 4
-isometric_pairs = 2
-non_isometric_pairs = 2
+/// The text of recipe `name` (the names `limp train --recipe` takes).
+pub fn recipe_text(name: &str) -> Result<&'static str> {
+    Ok(match name {
+        "procedural" => DEFAULT_CONFIG,
+        "procedural-quick" => QUICK_CONFIG,
+        "faust" => FAUST_CONFIG,
+        other => bail!("unknown recipe `{other}` (known: procedural, procedural-quick, faust)"),
+    })
+}
 
-[schedule]
-length = 0.05
+/// The recipe of a dataset directory: `faust` when its `dataset.toml` says `layout = "faust"`,
+/// else the procedural one (`quick` picks its short form).
+pub fn dataset_recipe(dataset: &Path, quick: bool) -> Result<&'static str> {
+    let path = dataset.join("dataset.toml");
+    let layout = match std::fs::read_to_string(&path) {
+        Ok(text) => {
+            let value: toml::Value =
+                toml::from_str(&text).with_context(|| format!("reading {}", path.display()))?;
+            value.get("layout").and_then(|l| l.as_str()).map(str::to_string)
+        }
+        Err(_) => None,
+    };
+    Ok(match (layout.as_deref(), quick) {
+        (Some("faust"), false) => FAUST_CONFIG,
+        (_, true) => QUICK_CONFIG,
+        _ => DEFAULT_CONFIG,
+    })
+}
 
-[geodesic]
-sources = 64
-t_coef = 1.0
-robust = true
-";
-
-/// `--quick`: the same terms and phases at 0.4 % of the released length (200 steps), fewer
-/// sampled rows; for CI and a first look.
-pub const QUICK_CONFIG: &str = "\
-# cargo xtask train --quick: every phase and term, briefly.
-seed = 0
-# The procedural creature stands on the xy plane: z is up (rotation augmentation axis).
-up_axis = 2
-
-[model]
-preset = \"small\"
-
-[optimizer]
-learning_rate = 1e-3
-
-[batch]
-shapes = 6
-interpolation_pairs = 2
-isometric_pairs = 1
-non_isometric_pairs = 1
-
-[schedule]
-length = 0.004
-
-[geodesic]
-sources = 32
-";
+/// `text` with its `[model] preset` line set to `preset`.
+pub fn with_preset(text: &str, preset: &str) -> String {
+    text.lines()
+        .map(|line| {
+            if line.trim_start().starts_with("preset =") {
+                format!("preset = \"{preset}\"")
+            } else {
+                line.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
+}
 
 /// Options of `cargo xtask train`.
 #[derive(Debug, Default)]
 pub struct TrainArgs {
     dataset: Option<PathBuf>,
     preset: Option<String>,
+    recipe: Option<String>,
     config: Option<PathBuf>,
     quick: bool,
     resume: Option<PathBuf>,
@@ -88,11 +90,12 @@ impl TrainArgs {
             match a.as_str() {
                 "--dataset" => out.dataset = Some(value("--dataset")?.into()),
                 "--preset" => out.preset = Some(value("--preset")?),
+                "--recipe" => out.recipe = Some(value("--recipe")?),
                 "--config" => out.config = Some(value("--config")?.into()),
                 "--resume" => out.resume = Some(value("--resume")?.into()),
                 "--quick" => out.quick = true,
                 other => bail!(
-                    "unknown train option `{other}` (known: --dataset DIR, --preset NAME, --config FILE, --quick, --resume RUN_DIR)"
+                    "unknown train option `{other}` (known: --dataset DIR, --recipe NAME, --preset NAME, --config FILE, --quick, --resume RUN_DIR)"
                 ),
             }
         }
@@ -163,9 +166,13 @@ pub fn train(root: &Path, args: &TrainArgs) -> Result<()> {
     let config = match &args.config {
         Some(c) => c.clone(),
         None => {
-            let mut text = if args.quick { QUICK_CONFIG } else { DEFAULT_CONFIG }.to_string();
+            let mut text = match &args.recipe {
+                Some(name) => recipe_text(name)?,
+                None => dataset_recipe(&dataset, args.quick)?,
+            }
+            .to_string();
             if let Some(preset) = &args.preset {
-                text = text.replace("preset = \"small\"", &format!("preset = \"{preset}\""));
+                text = with_preset(&text, preset);
             }
             let path =
                 base.join(format!("{}.toml", run_dir.file_name().unwrap().to_string_lossy()));
@@ -219,5 +226,26 @@ mod tests {
         assert!(e.contains("--dataset needs a value"), "{e}");
         let a = TrainArgs::parse(&["--quick".into(), "--preset".into(), "coma".into()]).unwrap();
         assert!(a.quick && a.preset.as_deref() == Some("coma"));
+        let a = TrainArgs::parse(&["--recipe".into(), "faust".into()]).unwrap();
+        assert_eq!(a.recipe.as_deref(), Some("faust"));
+        assert!(recipe_text("fast").unwrap_err().to_string().contains("faust"));
+    }
+
+    #[test]
+    fn the_dataset_layout_picks_the_recipe_and_presets_replace_the_line() {
+        let dir = std::env::temp_dir().join(format!("limp-xtask-recipe-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let manifest = dir.join("dataset.toml");
+        std::fs::write(&manifest, "version = 1\nname = \"x\"\nlayout = \"faust\"\n").unwrap();
+        assert_eq!(dataset_recipe(&dir, false).unwrap(), FAUST_CONFIG);
+        assert_eq!(dataset_recipe(&dir, true).unwrap(), QUICK_CONFIG);
+        std::fs::write(&manifest, "version = 1\nname = \"x\"\nlayout = \"procedural\"\n").unwrap();
+        assert_eq!(dataset_recipe(&dir, false).unwrap(), DEFAULT_CONFIG);
+        std::fs::remove_dir_all(&dir).unwrap();
+        // A missing dataset (the default one, not yet prepared) is the procedural family.
+        assert_eq!(dataset_recipe(&dir, false).unwrap(), DEFAULT_CONFIG);
+        let coma = with_preset(DEFAULT_CONFIG, "coma");
+        assert!(coma.contains("preset = \"coma\"") && !coma.contains("preset = \"small\""));
+        assert_eq!(coma.lines().count(), DEFAULT_CONFIG.lines().count());
     }
 }

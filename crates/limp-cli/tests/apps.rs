@@ -35,8 +35,9 @@ fn trained_run(root: &Path) -> (PathBuf, PathBuf) {
         interp_local_euclidean: 0.0,
         disent_int: 0.0,
         disent_ext: 0.0,
+        recon_points: 0.0,
     };
-    let mut config = TrainConfig { seed: 1, up_axis: 2, ..TrainConfig::default() };
+    let mut config = TrainConfig { seed: 1, up_axis: Some(2), ..TrainConfig::default() };
     config.batch.shapes = 4;
     config.optimizer.learning_rate = 1e-2;
     config.schedule.custom = Some(Schedule {
@@ -214,6 +215,7 @@ fn eval_writes_the_report_with_definitions_and_the_figures() {
         limp_eval::report::DISENTANGLEMENT_DEFINITION,
         limp_eval::report::RECONSTRUCTION_DEFINITION,
         limp_eval::report::DISTORTION_DEFINITION,
+        limp_eval::report::FRAME_DEFINITION,
     ] {
         assert!(printed.contains(definition), "{printed}");
     }

@@ -117,6 +117,9 @@ fn faust_layout_decimates_jointly_keeps_labels_and_fills_the_training_cache() {
         })
         .collect();
     assert_eq!(found, expected);
+    // FAUST is y-up, and the dataset says so.
+    assert_eq!(manifest.up_axis, Some(1));
+    assert_eq!(manifest.layout.as_deref(), Some("faust"));
 
     // Exactly `target` vertices, one face list, and each output vertex is its input vertex.
     let kept = kept_vertices(&data);
@@ -196,6 +199,7 @@ fn generic_layout_takes_labels_and_split_from_the_labels_file() {
     assert!(run.status.success(), "{}", stderr(&run));
     let manifest = DatasetManifest::read(&data).unwrap();
     assert_eq!(manifest.name, "raw");
+    assert_eq!(manifest.up_axis, None, "a generic layout does not know its up axis");
     let found: Vec<(String, String, String, Split)> = manifest
         .shapes
         .iter()
@@ -262,12 +266,15 @@ fn tosca_split_option_and_copying_when_the_target_is_not_below_the_input() {
         "--vertices",
         "100000",
         "--no-targets",
+        "--up-axis",
+        "2",
         "--out",
         text(&data),
     ]);
     assert!(run.status.success(), "{}", stderr(&run));
     assert!(stdout(&run).contains("copied without decimating"), "{}", stdout(&run));
     let manifest = DatasetManifest::read(&data).unwrap();
+    assert_eq!(manifest.up_axis, Some(2), "--up-axis is written to dataset.toml");
     for shape in &manifest.shapes {
         let index: u32 = shape.pose.parse().unwrap();
         let expected = if index % 2 == 1 { Split::Test } else { Split::Train };
@@ -453,6 +460,13 @@ fn procedural_pose_amplitude_scales_the_articulations() {
             .fold(0.0f64, f64::max)
     };
     assert!(largest_gap(&shapes("0")) < 1e-12, "amplitude 0 keeps the rest pose");
+    // The creature stands on the xy plane: its dataset is z-up, and no other axis is taken.
+    let manifest = DatasetManifest::read(dir.join("amplitude-0")).unwrap();
+    assert_eq!(manifest.up_axis, Some(2));
+    assert_eq!(manifest.layout.as_deref(), Some("procedural"));
+    let axis =
+        limp(&["prepare", "--procedural", "--up-axis", "1", "--out", text(&dir.join("axis"))]);
+    assert!(!axis.status.success() && stderr(&axis).contains("--up-axis"), "{}", stderr(&axis));
     assert!(largest_gap(&shapes("1")) > 0.05, "amplitude 1 articulates");
     let refused = limp(&[
         "prepare",

@@ -61,6 +61,15 @@ pub struct DatasetManifest {
     pub version: u32,
     /// The dataset's name.
     pub name: String,
+    /// The shapes' up axis: 0 = x, 1 = y (FAUST, SCAPE), 2 = z (the procedural family);
+    /// absent when unknown. Training augments by rotations about it and figures draw it up.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub up_axis: Option<usize>,
+    /// Where the shapes come from: `procedural`, or the `--layout` of `limp prepare --from`
+    /// (`faust`, `tosca`, `scape`, `generic`); absent for a hand-written manifest. `limp
+    /// train` picks the training recipe of the layout when it has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layout: Option<String>,
     /// The shapes, in the order that defines shape indices.
     pub shapes: Vec<ShapeEntry>,
 }
@@ -72,7 +81,7 @@ fn current_version() -> u32 {
 impl DatasetManifest {
     /// A manifest of the current version.
     pub fn new(name: impl Into<String>, shapes: Vec<ShapeEntry>) -> Self {
-        Self { version: MANIFEST_VERSION, name: name.into(), shapes }
+        Self { version: MANIFEST_VERSION, name: name.into(), up_axis: None, layout: None, shapes }
     }
 
     /// Parses a manifest from TOML text; `path` only names the source in errors.
@@ -120,8 +129,27 @@ impl DatasetManifest {
         (0..self.shapes.len()).filter(|&index| self.shapes[index].split == split).collect()
     }
 
-    /// Checks that the manifest is not empty and that no two entries share a shape name.
+    /// The same manifest with its layout set.
+    pub fn with_layout(mut self, layout: Option<String>) -> Self {
+        self.layout = layout;
+        self
+    }
+
+    /// The same manifest with its up axis set.
+    pub fn with_up_axis(mut self, up_axis: Option<usize>) -> Self {
+        self.up_axis = up_axis;
+        self
+    }
+
+    /// Checks that the manifest is not empty, that no two entries share a shape name and that
+    /// the up axis, when given, is 0, 1 or 2.
     pub fn check(&self, path: &Path) -> Result<(), DataError> {
+        if let Some(axis) = self.up_axis.filter(|&axis| axis > 2) {
+            return Err(DataError::Manifest {
+                path: path.into(),
+                message: format!("up_axis = {axis}: must be 0 (x), 1 (y) or 2 (z)"),
+            });
+        }
         if self.shapes.is_empty() {
             return Err(DataError::EmptyDataset { path: path.into(), what: "[[shapes]]".into() });
         }
@@ -155,6 +183,26 @@ mod tests {
         assert_eq!(back, manifest);
         assert_eq!(back.indices_of(Split::Test), vec![1]);
         assert_eq!(back.shapes[1].name(), "b");
+    }
+
+    #[test]
+    fn up_axis_is_optional_kept_and_checked() {
+        let shapes = vec![entry("a.ply", "s0", "p0", Split::Train)];
+        let plain = DatasetManifest::new("x", shapes.clone());
+        assert!(!plain.to_toml().contains("up_axis"));
+        let read = DatasetManifest::from_toml(&plain.to_toml(), Path::new("m")).unwrap();
+        assert_eq!(read.up_axis, None);
+        let faust = DatasetManifest::new("x", shapes).with_up_axis(Some(1));
+        let back = DatasetManifest::from_toml(&faust.to_toml(), Path::new("m")).unwrap();
+        assert_eq!(back.up_axis, Some(1));
+        let laid_out = back.with_layout(Some("faust".into()));
+        let again = DatasetManifest::from_toml(&laid_out.to_toml(), Path::new("m")).unwrap();
+        assert_eq!(again.layout.as_deref(), Some("faust"));
+        assert_eq!(again, laid_out);
+        let bad = laid_out.with_up_axis(Some(3)).to_toml();
+        let error = DatasetManifest::from_toml(&bad, Path::new("here/dataset.toml")).unwrap_err();
+        let message = error.to_string();
+        assert!(message.contains("here/dataset.toml") && message.contains("up_axis"), "{message}");
     }
 
     #[test]

@@ -167,6 +167,24 @@ pub struct ShapeError {
     pub distance: f64,
     /// The same, % of the shape's diameter.
     pub percent_of_diameter: f64,
+    /// The angle of the rotation that aligns the decoding to the data, degrees (of its proper
+    /// part when it is a reflection): 0 when the decoding comes out in the data's frame.
+    pub frame_degrees: f64,
+    /// Whether that alignment needed a reflection (a mirrored decoding).
+    pub mirrored: bool,
+}
+
+/// The rotation angle of an orthogonal `R` in degrees — of `−R` when `det R < 0` (`R` is then
+/// the point reflection `−I` composed with the rotation `−R`) — and whether `R` reflects.
+pub fn frame_of(rotation: &[[f64; 3]; 3]) -> (f64, bool) {
+    let r = rotation;
+    let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1])
+        - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
+        + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
+    let mirrored = det < 0.0;
+    let sign = if mirrored { -1.0 } else { 1.0 };
+    let trace = sign * (r[0][0] + r[1][1] + r[2][2]);
+    (((trace - 1.0) / 2.0).clamp(-1.0, 1.0).acos().to_degrees(), mirrored)
 }
 
 /// One interpolation of a pair at one α.
@@ -352,12 +370,17 @@ pub fn evaluate(
         .iter()
         .enumerate()
         .map(|(k, shape)| {
-            let distance = aligned_distance(&reconstructions[k], &shape.positions);
+            let motion = align(&reconstructions[k], &shape.positions, Reflections::Allow);
+            let distance =
+                mean_point_distance(&motion.apply_all(&reconstructions[k]), &shape.positions);
+            let (frame_degrees, mirrored) = frame_of(&motion.rotation);
             ShapeError {
                 name: shape.name.clone(),
                 test: shape.test,
                 distance,
                 percent_of_diameter: percent(distance, k),
+                frame_degrees,
+                mirrored,
             }
         })
         .collect();

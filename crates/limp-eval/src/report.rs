@@ -19,6 +19,11 @@ own reconstruction (what a swap that does nothing scores).";
 pub const RECONSTRUCTION_DEFINITION: &str = "dec(enc(X)) rigidly aligned to X (reflection \
 allowed), mean point-to-point distance, % of X's diameter; mean over the shapes of each split.";
 
+/// Definition of the frame diagnostics.
+pub const FRAME_DEFINITION: &str = "the orthogonal matrix R that aligns dec(enc(X)) to X in \
+the reconstruction error: its rotation angle (of −R when R reflects), and whether it reflects. \
+0° and none mirrored: the decodings come out in the data's frame, upright and not mirrored.";
+
 /// Definition of the per-vertex distortion.
 pub const DISTORTION_DEFINITION: &str = "for vertex k of an interpolated decoding: mean over l ≠ k \
 of |D_kl − T_kl| divided by the mean target distance (T = the interpolated target); statistics \
@@ -92,6 +97,17 @@ pub fn to_markdown(report: &EvalReport, title: &str) -> String {
         plain_percent(reconstruction_percent(report, false)),
         plain_percent(reconstruction_percent(report, true))
     );
+    if !report.reconstruction.is_empty() {
+        let mut angles: Vec<f64> = report.reconstruction.iter().map(|s| s.frame_degrees).collect();
+        angles.sort_by(f64::total_cmp);
+        let mirrored = report.reconstruction.iter().filter(|s| s.mirrored).count();
+        out += &format!(
+            "| frame of the reconstructions: median / max rotation to the data, mirrored | {:.1}° / {:.1}°, {mirrored} of {} |\n",
+            angles[angles.len() / 2],
+            angles[angles.len() - 1],
+            angles.len()
+        );
+    }
     if report.failed_decodings > 0 {
         out += &format!(
             "| decodings skipped (degenerate geodesics) | {} |\n",
@@ -107,5 +123,6 @@ pub fn to_markdown(report: &EvalReport, title: &str) -> String {
     out += &format!("- **Per-vertex distortion**: {DISTORTION_DEFINITION}\n");
     out += &format!("- **Disentanglement error**: {DISENTANGLEMENT_DEFINITION}\n");
     out += &format!("- **Reconstruction error**: {RECONSTRUCTION_DEFINITION}\n");
+    out += &format!("- **Frame**: {FRAME_DEFINITION}\n");
     out
 }

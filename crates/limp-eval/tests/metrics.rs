@@ -228,3 +228,63 @@ fn helpers_match_their_definitions() {
     );
     assert!(markdown.contains("interpolation error") && markdown.contains("Definitions"));
 }
+
+/// The exact oracle, with every decoding mapped through a fixed orthogonal matrix.
+struct Moved<'a> {
+    oracle: Oracle<'a>,
+    matrix: [[f64; 3]; 3],
+}
+
+impl LatentModel for Moved<'_> {
+    fn latent_split(&self) -> LatentSplit {
+        self.oracle.latent_split()
+    }
+    fn encode(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, AppError> {
+        self.oracle.encode(shapes)
+    }
+    fn decode(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, AppError> {
+        let m = self.matrix;
+        Ok(self
+            .oracle
+            .decode(codes)?
+            .into_iter()
+            .map(|shape| {
+                shape
+                    .iter()
+                    .map(|p| [0, 1, 2].map(|r| m[r][0] * p[0] + m[r][1] * p[1] + m[r][2] * p[2]))
+                    .collect()
+            })
+            .collect())
+    }
+}
+
+#[test]
+fn the_frame_of_the_decodings_is_measured() {
+    let family = family();
+    let options = EvalOptions { split: EvalSplit::All, max_pairs: 1, ..EvalOptions::default() };
+    let (s, c) = 30f64.to_radians().sin_cos();
+    let tilted = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]];
+    let mirrored = [[-c, s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]];
+    let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for (matrix, degrees, is_mirrored) in
+        [(identity, Some(0.0), false), (tilted, Some(30.0), false), (mirrored, None, true)]
+    {
+        let mut model = Moved { oracle: Oracle { family: &family, mixed: false }, matrix };
+        let report = evaluate(&mut model, &family.data, &options).unwrap();
+        for r in &report.reconstruction {
+            // Aligned, the decoding is exact whatever its frame.
+            assert!(r.percent_of_diameter < 1e-4, "{r:?}");
+            assert_eq!(r.mirrored, is_mirrored, "{r:?}");
+            if let Some(degrees) = degrees {
+                assert!((r.frame_degrees - degrees).abs() < 1e-6, "{r:?}");
+            }
+        }
+    }
+    // The reflection's proper part: `mirrored` = diag(−1, 1, 1)·tilted, so −R is a half turn
+    // composed with it; the angle is reported, and a reflection never reads as 0°.
+    let (angle, flag) = metrics::frame_of(&mirrored);
+    assert!(flag && angle > 1.0, "{angle}");
+    assert_eq!(metrics::frame_of(&identity), (0.0, false));
+    let (angle, flag) = metrics::frame_of(&tilted);
+    assert!(!flag && (angle - 30.0).abs() < 1e-9);
+}

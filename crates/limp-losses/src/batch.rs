@@ -4,13 +4,14 @@
 use crate::sampling::mix_seed;
 use crate::terms::{
     ShapeTargets, TermOptions, TermOutput, disent_extrinsic, disent_intrinsic,
-    interpolation_geodesic, interpolation_local_euclidean, reconstruction,
+    interpolation_geodesic, interpolation_local_euclidean, reconstruction, reconstruction_points,
 };
 use crate::{LossError, Metric, Reduction};
 use rayon::prelude::*;
 
-/// The five terms a batch can hold (the interpolation of Eq. (3) counts as two: its geodesic
-/// and its local-Euclidean halves have their own weights in the training schedule).
+/// The six terms a batch can hold (the interpolation of Eq. (3) counts as two: its geodesic
+/// and its local-Euclidean halves have their own weights in the training schedule; the
+/// reconstruction has its distance-matrix form, Eq. (2), and a point-wise one).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum TermKind {
     /// Eq. (2), [`reconstruction`].
@@ -23,16 +24,19 @@ pub enum TermKind {
     DisentIntrinsic,
     /// Eq. (6), [`disent_extrinsic`].
     DisentExtrinsic,
+    /// The point-wise reconstruction in the data's frame, [`reconstruction_points`].
+    ReconstructionPoints,
 }
 
 impl TermKind {
     /// Every kind, in the order of [`BatchLoss::terms`].
-    pub const ALL: [TermKind; 5] = [
+    pub const ALL: [TermKind; 6] = [
         TermKind::Reconstruction,
         TermKind::InterpolationGeodesic,
         TermKind::InterpolationLocalEuclidean,
         TermKind::DisentIntrinsic,
         TermKind::DisentExtrinsic,
+        TermKind::ReconstructionPoints,
     ];
 
     /// A short name for logs.
@@ -43,6 +47,7 @@ impl TermKind {
             TermKind::InterpolationLocalEuclidean => "interpolation-local-euclidean",
             TermKind::DisentIntrinsic => "disent-intrinsic",
             TermKind::DisentExtrinsic => "disent-extrinsic",
+            TermKind::ReconstructionPoints => "reconstruction-points",
         }
     }
 
@@ -65,10 +70,13 @@ pub struct TermWeights {
     pub disent_intrinsic: f64,
     /// Weight of [`TermKind::DisentExtrinsic`].
     pub disent_extrinsic: f64,
+    /// Weight of [`TermKind::ReconstructionPoints`].
+    pub reconstruction_points: f64,
 }
 
 impl Default for TermWeights {
-    /// Every weight 1.
+    /// Every term of the paper at weight 1; the point-wise reconstruction (not in the paper)
+    /// off.
     fn default() -> Self {
         Self {
             reconstruction: 1.0,
@@ -76,6 +84,7 @@ impl Default for TermWeights {
             interpolation_local_euclidean: 1.0,
             disent_intrinsic: 1.0,
             disent_extrinsic: 1.0,
+            reconstruction_points: 0.0,
         }
     }
 }
@@ -89,6 +98,7 @@ impl TermWeights {
             TermKind::InterpolationLocalEuclidean => self.interpolation_local_euclidean,
             TermKind::DisentIntrinsic => self.disent_intrinsic,
             TermKind::DisentExtrinsic => self.disent_extrinsic,
+            TermKind::ReconstructionPoints => self.reconstruction_points,
         }
     }
 }
@@ -191,7 +201,7 @@ pub struct SkippedTerm {
 #[derive(Debug)]
 pub struct BatchLoss {
     /// One summary per kind, in the order of [`TermKind::ALL`].
-    pub terms: [TermSummary; 5],
+    pub terms: [TermSummary; TermKind::ALL.len()],
     /// `Σ_kind weight · value`.
     pub total: f64,
     /// `∂ total / ∂ positions` for each decoded shape, in batch order; all zero for a shape
@@ -271,6 +281,9 @@ impl LossEvaluator {
                         run(TermKind::Reconstruction, &|| {
                             reconstruction(positions, &target, options)
                         });
+                        run(TermKind::ReconstructionPoints, &|| {
+                            reconstruction_points(positions, &target)
+                        });
                     }
                     TermRequest::Interpolation { first, second, alpha } => {
                         run(TermKind::InterpolationGeodesic, &|| {
@@ -312,7 +325,7 @@ impl LossEvaluator {
             .collect();
 
         // === Reduce each term over the shapes that evaluated it
-        let mut terms = [TermSummary::default(); 5];
+        let mut terms = [TermSummary::default(); TermKind::ALL.len()];
         for outputs in &per_shape {
             for (kind, output) in outputs {
                 let summary = &mut terms[kind.index()];
@@ -325,7 +338,7 @@ impl LossEvaluator {
                 }
             }
         }
-        let mut shape_scale = [1.0; 5];
+        let mut shape_scale = [1.0; TermKind::ALL.len()];
         if self.options.shape_reduction == Reduction::Mean {
             for (summary, scale) in terms.iter_mut().zip(&mut shape_scale) {
                 if summary.evaluated > 0 {

@@ -181,6 +181,60 @@ pub fn reconstruction(
     )
 }
 
+/// Reconstruction in the data's frame: `Σ_v |x'_v − x_v|² / Σ_v |x_v − x̄|²`, the squared
+/// error of every decoded vertex against its data vertex, relative to the data shape's spread
+/// about its centroid `x̄` (so it does not depend on the data's units; 1 is what decoding
+/// every vertex at the centroid scores).
+///
+/// Not a term of the paper: every distance-matrix term is blind to rigid motions and
+/// reflections, so under them alone each decoding may come out in a frame of its own (tilted,
+/// mirrored). A small weight on this term pins the decoder to the data's frame. Needs the data
+/// positions: `targets.euclidean` must be [`DistanceTarget::Euclidean`].
+pub fn reconstruction_points(
+    positions: &[[f64; 3]],
+    targets: &ShapeTargets<'_>,
+) -> Result<TermOutput, LossError> {
+    const TERM: &str = "reconstruction-points";
+    let DistanceTarget::Euclidean(data) = targets.euclidean else {
+        return Err(LossError::InvalidOption {
+            name: "targets.euclidean",
+            reason: format!("{TERM} needs the data positions (DistanceTarget::Euclidean)"),
+        });
+    };
+    if data.len() != positions.len() {
+        return Err(LossError::VertexCount { target: data.len(), decoded: positions.len() });
+    }
+    if let Some(vertex) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        return Err(LossError::NonFinitePosition { vertex });
+    }
+    let n = data.len().max(1) as f64;
+    let mut centroid = [0.0; 3];
+    for p in data {
+        for c in 0..3 {
+            centroid[c] += p[c] / n;
+        }
+    }
+    let spread: f64 =
+        data.iter().map(|p| (0..3).map(|c| (p[c] - centroid[c]).powi(2)).sum::<f64>()).sum();
+    if !(spread.is_finite() && spread > 0.0) {
+        return Err(LossError::NonFiniteResult { term: TERM, value: spread });
+    }
+    let mut value = 0.0;
+    let gradient = positions
+        .iter()
+        .zip(data)
+        .map(|(x, y)| {
+            let d = [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
+            value += (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) / spread;
+            [2.0 * d[0] / spread, 2.0 * d[1] / spread, 2.0 * d[2] / spread]
+        })
+        .collect();
+    if !value.is_finite() {
+        return Err(LossError::NonFiniteResult { term: TERM, value });
+    }
+    Ok(TermOutput { value, gradient, pairs: data.len(), rows: data.len() })
+}
+
 /// The geodesic half of metric interpolation, Eq. (3) of the paper:
 /// `‖D_g(dec((1−α)z_i + αz_j)) − ((1−α)D_g(X_i) + αD_g(X_j))‖²` over all pairs `a ≠ b`, with the
 /// error `options.geodesic_error` (absolute, as in the released code). `positions` is the

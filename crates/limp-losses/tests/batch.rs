@@ -9,7 +9,7 @@ use limp_losses::{
     DecodedShape, DistanceTarget, EuclideanMetric, LossError, LossEvaluator, LossOptions, Metric,
     MetricForward, Reduction, ShapeTargets, SourceRows, TermKind, TermOptions, TermRequest,
     TermWeights, disent_extrinsic, disent_intrinsic, interpolation_geodesic,
-    interpolation_local_euclidean, reconstruction,
+    interpolation_local_euclidean, reconstruction, reconstruction_points,
 };
 
 /// The Euclidean metric on `count` random rows per shape: a stand-in for the sampling heat metric.
@@ -67,6 +67,7 @@ fn weights() -> TermWeights {
         interpolation_local_euclidean: 2.0,
         disent_intrinsic: 3.0,
         disent_extrinsic: 0.25,
+        reconstruction_points: 1.5,
     }
 }
 
@@ -142,6 +143,13 @@ fn batch_matches_the_terms_one_by_one() {
     let recon_mean = (recon[0].value + recon[1].value) / 2.0;
     assert!(close(result.term(TermKind::Reconstruction).value, recon_mean));
     assert_eq!(result.term(TermKind::Reconstruction).evaluated, 2);
+    let points = [
+        ok(reconstruction_points(&decoded[0], &data.targets(0))),
+        ok(reconstruction_points(&decoded[1], &data.targets(1))),
+    ];
+    let points_mean = (points[0].value + points[1].value) / 2.0;
+    assert!(close(result.term(TermKind::ReconstructionPoints).value, points_mean));
+    assert_eq!(result.term(TermKind::ReconstructionPoints).evaluated, 2);
     assert!(close(result.term(TermKind::InterpolationGeodesic).value, geodesic.value));
     assert!(close(result.term(TermKind::InterpolationLocalEuclidean).value, local.value));
     assert!(close(result.term(TermKind::DisentIntrinsic).value, intrinsic.value));
@@ -151,7 +159,8 @@ fn batch_matches_the_terms_one_by_one() {
         + w.interpolation_geodesic * geodesic.value
         + w.interpolation_local_euclidean * local.value
         + w.disent_intrinsic * intrinsic.value
-        + w.disent_extrinsic * extrinsic.value;
+        + w.disent_extrinsic * extrinsic.value
+        + w.reconstruction_points * points_mean;
     assert!(close(result.total, total));
 
     // Shape 2 feeds both halves of the interpolation; the recon shapes share the 1/2 of the mean.
@@ -160,7 +169,9 @@ fn batch_matches_the_terms_one_by_one() {
             let expected = w.interpolation_geodesic * geodesic.gradient[v][c]
                 + w.interpolation_local_euclidean * local.gradient[v][c];
             assert!((result.gradients[2][v][c] - expected).abs() <= 1e-15 + 1e-12 * expected.abs());
-            assert!((result.gradients[0][v][c] - 0.5 * recon[0].gradient[v][c]).abs() <= 1e-15);
+            let expected = 0.5 * recon[0].gradient[v][c]
+                + 0.5 * w.reconstruction_points * points[0].gradient[v][c];
+            assert!((result.gradients[0][v][c] - expected).abs() <= 1e-15 + 1e-12 * expected.abs());
             assert!((result.gradients[3][v][c] - 3.0 * intrinsic.gradient[v][c]).abs() <= 1e-15);
         }
     }
@@ -251,16 +262,21 @@ fn degenerate_shapes_are_skipped_with_zero_gradient() {
         skipped,
         vec![
             (0, TermKind::Reconstruction),
+            (0, TermKind::ReconstructionPoints),
             (1, TermKind::Reconstruction),
+            (1, TermKind::ReconstructionPoints),
             (2, TermKind::InterpolationGeodesic),
             (3, TermKind::DisentIntrinsic),
             (4, TermKind::DisentExtrinsic),
         ]
     );
     assert!(matches!(result.skipped[0].error, LossError::NonFinitePosition { vertex: 5 }));
-    assert!(matches!(result.skipped[1].error, LossError::VertexCount { decoded: 10, .. }));
-    assert!(matches!(result.skipped[3].error, LossError::NonFinitePosition { vertex: 0 }));
+    assert!(matches!(result.skipped[1].error, LossError::NonFinitePosition { vertex: 5 }));
+    assert!(matches!(result.skipped[2].error, LossError::VertexCount { decoded: 10, .. }));
+    assert!(matches!(result.skipped[3].error, LossError::VertexCount { decoded: 10, .. }));
+    assert!(matches!(result.skipped[5].error, LossError::NonFinitePosition { vertex: 0 }));
     assert_eq!(result.term(TermKind::Reconstruction).skipped, 2);
+    assert_eq!(result.term(TermKind::ReconstructionPoints).skipped, 2);
     assert_eq!(result.term(TermKind::Reconstruction).evaluated, 0);
     assert_eq!(result.term(TermKind::Reconstruction).value, 0.0);
     for shape in [0, 1, 3, 4] {

@@ -8,6 +8,7 @@ use limp_losses::{
     DistanceTarget, ErrorForm, EuclideanMetric, LocalEuclideanMetric, Metric, Reduction,
     ShapeTargets, SourceRows, Target, TermOptions, TermOutput, disent_extrinsic, disent_intrinsic,
     interpolation_geodesic, interpolation_local_euclidean, metric_preservation, reconstruction,
+    reconstruction_points,
 };
 
 /// Step and tolerances of every check: h = 1e-5 leaves a truncation error ~h² and a rounding
@@ -101,6 +102,59 @@ fn reconstruction_gradient_matches_finite_differences() {
             }
         }
     }
+}
+
+#[test]
+fn point_reconstruction_is_relative_to_the_spread_and_has_exact_gradients() {
+    for (name, mesh) in meshes() {
+        let fixture = Fixture::new(&mesh, 11);
+        let (first, _) = fixture.targets();
+        check(&format!("reconstruction-points on {name}"), &fixture.decoded, |p| {
+            ok(reconstruction_points(p, &first))
+        });
+        // Its definition: Σ|x' − x|² / Σ|x − x̄|².
+        let n = fixture.first.len() as f64;
+        let centroid: Vec<f64> =
+            (0..3).map(|c| fixture.first.iter().map(|p| p[c]).sum::<f64>() / n).collect();
+        let spread: f64 = fixture
+            .first
+            .iter()
+            .map(|p| (0..3).map(|c| (p[c] - centroid[c]).powi(2)).sum::<f64>())
+            .sum();
+        let error: f64 = fixture
+            .decoded
+            .iter()
+            .zip(&fixture.first)
+            .map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f64>())
+            .sum();
+        let value = ok(reconstruction_points(&fixture.decoded, &first)).value;
+        assert!((value - error / spread).abs() < 1e-12 * value, "{name}: {value}");
+        // Zero on the data itself; the same value in any unit of length.
+        assert_eq!(ok(reconstruction_points(&fixture.first, &first)).value, 0.0);
+        let scale = |points: &[[f64; 3]]| -> Vec<[f64; 3]> {
+            points.iter().map(|p| [p[0] * 7.0, p[1] * 7.0, p[2] * 7.0]).collect()
+        };
+        let (data7, decoded7) = (scale(&fixture.first), scale(&fixture.decoded));
+        let targets7 =
+            ShapeTargets { euclidean: DistanceTarget::euclidean(&data7), geodesic: first.geodesic };
+        let value7 = ok(reconstruction_points(&decoded7, &targets7)).value;
+        assert!((value7 - value).abs() < 1e-12 * value, "{name}: {value7} vs {value}");
+        // Unlike the distance terms, a rigid motion of the decoding is seen.
+        let moved: Vec<[f64; 3]> = fixture.first.iter().map(|p| [p[1], -p[0], p[2]]).collect();
+        assert!(ok(reconstruction_points(&moved, &first)).value > 0.1);
+        assert!(ok(reconstruction(&moved, &first, &options())).value < 1e-20);
+    }
+    // A target without positions, or of another size, is refused.
+    let fixture = Fixture::new(&icosphere(1), 12);
+    let n = fixture.first.len();
+    let matrix_only = ShapeTargets {
+        euclidean: DistanceTarget::dense(&fixture.first_geodesic, n).unwrap(),
+        geodesic: DistanceTarget::dense(&fixture.first_geodesic, n).unwrap(),
+    };
+    let error = reconstruction_points(&fixture.decoded, &matrix_only).unwrap_err().to_string();
+    assert!(error.contains("positions"), "{error}");
+    let (first, _) = fixture.targets();
+    assert!(reconstruction_points(&fixture.decoded[1..], &first).is_err());
 }
 
 #[test]

@@ -90,6 +90,119 @@ impl Default for GeodesicSection {
     }
 }
 
+/// Random changes of each encoder input, drawn anew per shape and step (the targets stay the
+/// dataset's shapes).
+///
+/// The defaults are the authors' FAUST transforms: torch_geometric's `RandomRotate(36,
+/// axis=1)` (an angle uniform in ±36° about the up axis) and `RandomTranslate(0.005)` (each
+/// vertex moved by an offset uniform in ±0.005 m per coordinate: 0.25 % of FAUST's
+/// bounding-box diagonal of about 2 m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AugmentSection {
+    /// Largest rotation about the up axis, in degrees: angles are uniform in ±this (0 = none,
+    /// 180 = any angle).
+    pub rotation_degrees: f64,
+    /// Largest per-vertex offset per coordinate, as a fraction of the training template's
+    /// bounding-box diagonal (0 = none).
+    pub jitter: f64,
+}
+
+impl Default for AugmentSection {
+    fn default() -> Self {
+        Self { rotation_degrees: 36.0, jitter: 0.0025 }
+    }
+}
+
+/// How a term compares a decoded distance `B` with its target `A` (see `limp_losses::ErrorForm`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ErrorFormName {
+    /// `(A − B)² / (A² + η)`: the paper's relative error; near pairs weigh most.
+    Relative,
+    /// `(A − B)²`: the absolute squared error.
+    Absolute,
+    /// `(A² − B²)²`: the absolute error on squared distances, the authors' released
+    /// reconstruction term; far pairs weigh most.
+    Squared,
+}
+
+impl ErrorFormName {
+    /// The loss crate's form.
+    pub fn form(self) -> limp_losses::ErrorForm {
+        match self {
+            Self::Relative => limp_losses::ErrorForm::relative(),
+            Self::Absolute => limp_losses::ErrorForm::Absolute,
+            Self::Squared => limp_losses::ErrorForm::AbsoluteSquaredDistances,
+        }
+    }
+}
+
+/// The error forms of the terms.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LossSection {
+    /// The reconstruction term's error (Eq. 2): `relative` is the paper's, `squared` the
+    /// authors' released code's.
+    pub reconstruction: ErrorFormName,
+    /// The error of the local-Euclidean interpolation and of disent-int (relative in the
+    /// paper and the released code).
+    pub euclidean: ErrorFormName,
+    /// The error of the geodesic interpolation and of disent-ext (absolute in both).
+    pub geodesic: ErrorFormName,
+    /// The unit of length of the absolute errors: `data` (the dataset's own units, as the
+    /// released code) or `mean-distance` (the training shapes' mean geodesic distance, so
+    /// that the weights of the absolute terms do not depend on the data's units).
+    pub unit: LengthUnit,
+}
+
+/// The unit of length in which absolute errors are measured.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LengthUnit {
+    /// The dataset's own units (metres for FAUST).
+    #[default]
+    Data,
+    /// The mean geodesic distance between two points of a training shape (mean over the
+    /// training shapes of their targets' off-diagonal means).
+    MeanDistance,
+}
+
+impl ErrorFormName {
+    /// The power of length the form's error carries: 0 (relative), 2 (absolute), 4 (squared
+    /// distances).
+    pub fn length_power(self) -> i32 {
+        match self {
+            Self::Relative => 0,
+            Self::Absolute => 2,
+            Self::Squared => 4,
+        }
+    }
+}
+
+impl Default for LossSection {
+    fn default() -> Self {
+        Self {
+            reconstruction: ErrorFormName::Relative,
+            euclidean: ErrorFormName::Relative,
+            geodesic: ErrorFormName::Absolute,
+            unit: LengthUnit::Data,
+        }
+    }
+}
+
+impl LossSection {
+    /// The loss crate's term options for these forms (the other options at their defaults).
+    pub fn term_options(&self) -> limp_losses::TermOptions {
+        limp_losses::TermOptions {
+            reconstruction_error: self.reconstruction.form(),
+            euclidean_error: self.euclidean.form(),
+            geodesic_error: self.geodesic.form(),
+            ..limp_losses::TermOptions::default()
+        }
+    }
+}
+
 /// The loss schedule: the released preset scaled by `length`, or explicit phases.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -103,6 +216,17 @@ pub struct ScheduleSection {
     /// Which metric-preservation priors are on (the ablation of the paper's Table 1).
     #[serde(default)]
     pub priors: Priors,
+    /// The KL weight of every phase of the released preset (ignored with `custom`).
+    #[serde(default = "default_kl")]
+    pub kl: f64,
+    /// The weight of the point-wise reconstruction in the data's frame in every phase of the
+    /// released preset (ignored with `custom`); 0 = off, as in the paper.
+    #[serde(default)]
+    pub recon_points: f64,
+}
+
+fn default_kl() -> f64 {
+    crate::schedule::DEFAULT_KL_WEIGHT
 }
 
 /// The variants of the paper's ablation (Table 1): which prior terms a schedule keeps.
@@ -124,14 +248,27 @@ fn default_length() -> f64 {
 
 impl Default for ScheduleSection {
     fn default() -> Self {
-        Self { length: default_length(), custom: None, priors: Priors::All }
+        Self {
+            length: default_length(),
+            custom: None,
+            priors: Priors::All,
+            kl: default_kl(),
+            recon_points: 0.0,
+        }
     }
 }
 
 impl ScheduleSection {
     /// The schedule this section describes.
     pub fn schedule(&self) -> Schedule {
-        let schedule = self.custom.clone().unwrap_or_else(|| Schedule::released(self.length));
+        let schedule = self.custom.clone().unwrap_or_else(|| {
+            let mut released = Schedule::released(self.length);
+            for phase in &mut released.phases {
+                phase.weights.kl = self.kl;
+                phase.weights.recon_points = self.recon_points;
+            }
+            released
+        });
         match self.priors {
             Priors::All => schedule,
             Priors::Euclidean => schedule.without_geodesic_priors(),
@@ -162,13 +299,17 @@ pub struct TrainConfig {
     /// Geodesics in the loss.
     #[serde(default)]
     pub geodesic: GeodesicSection,
-    /// Rotate each encoder input by a random angle about the up axis (the losses compare
-    /// distance matrices, which do not see the rotation).
-    #[serde(default = "default_true")]
-    pub augment_rotation: bool,
-    /// The up axis of the data: 0 = x, 1 = y (FAUST), 2 = z (the procedural family).
-    #[serde(default = "default_up_axis")]
-    pub up_axis: usize,
+    /// Random changes of the encoder's inputs.
+    #[serde(default)]
+    pub augment: AugmentSection,
+    /// How the loss terms compare distances.
+    #[serde(default)]
+    pub loss: LossSection,
+    /// The up axis of the data: 0 = x, 1 = y (FAUST), 2 = z (the procedural family). When
+    /// absent, the dataset's (`dataset.toml`) is used, and y when the dataset does not say;
+    /// a run's saved config always holds the axis it trained with.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub up_axis: Option<usize>,
     /// Write a checkpoint every this many steps (and always at the end).
     #[serde(default = "default_checkpoint_every")]
     pub checkpoint_every: usize,
@@ -177,13 +318,8 @@ pub struct TrainConfig {
     pub max_consecutive_skips: usize,
 }
 
-fn default_true() -> bool {
-    true
-}
-
-fn default_up_axis() -> usize {
-    1
-}
+/// The up axis used when neither the config nor the dataset names one (y, as FAUST).
+pub const DEFAULT_UP_AXIS: usize = 1;
 
 fn default_checkpoint_every() -> usize {
     100
@@ -299,8 +435,18 @@ impl TrainConfig {
         if !(self.schedule.length.is_finite() && self.schedule.length > 0.0) {
             return Err(invalid("schedule.length", "must be a finite number > 0"));
         }
-        if self.up_axis > 2 {
+        if self.up_axis.is_some_and(|axis| axis > 2) {
             return Err(invalid("up_axis", "must be 0 (x), 1 (y) or 2 (z)"));
+        }
+        let a = &self.augment;
+        if !(a.rotation_degrees.is_finite() && (0.0..=180.0).contains(&a.rotation_degrees)) {
+            return Err(invalid("augment.rotation_degrees", "must lie in [0, 180]"));
+        }
+        if !(a.jitter.is_finite() && (0.0..0.1).contains(&a.jitter)) {
+            return Err(invalid(
+                "augment.jitter",
+                "must lie in [0, 0.1) (a fraction of the bounding-box diagonal)",
+            ));
         }
         if self.checkpoint_every == 0 {
             return Err(invalid("checkpoint_every", "must be at least 1"));
@@ -322,6 +468,12 @@ impl TrainConfig {
             }
         }
         Ok(())
+    }
+
+    /// The up axis this config trains with when the dataset says `dataset_up_axis`: the
+    /// config's own, else the dataset's, else [`DEFAULT_UP_AXIS`].
+    pub fn resolved_up_axis(&self, dataset_up_axis: Option<usize>) -> usize {
+        self.up_axis.or(dataset_up_axis).unwrap_or(DEFAULT_UP_AXIS)
     }
 
     /// The network's config for shapes of `num_points` vertices.
@@ -406,6 +558,58 @@ mod tests {
         assert!(e.contains("seeed"), "{e}");
         let e = parse("up_axis = 5\n").unwrap_err().to_string();
         assert!(e.contains("up_axis"), "{e}");
+    }
+
+    #[test]
+    fn augmentation_and_error_forms_are_read_and_checked() {
+        let c = parse("").unwrap();
+        assert_eq!(c.augment, AugmentSection { rotation_degrees: 36.0, jitter: 0.0025 });
+        assert_eq!(c.loss.reconstruction, ErrorFormName::Relative);
+        let c = parse(
+            "[augment]\nrotation_degrees = 180.0\njitter = 0.0\n[loss]\nreconstruction = \"absolute\"\n",
+        )
+        .unwrap();
+        assert_eq!(c.augment.rotation_degrees, 180.0);
+        assert_eq!(c.loss.term_options().reconstruction_error, limp_losses::ErrorForm::Absolute);
+        assert_eq!(ErrorFormName::Squared.form(), limp_losses::ErrorForm::AbsoluteSquaredDistances);
+        assert_eq!(parse(&c.to_toml()).unwrap(), c);
+        for (text, key) in [
+            ("[augment]\nrotation_degrees = 200.0\n", "augment.rotation_degrees"),
+            ("[augment]\nrotation_degrees = nan\n", "augment.rotation_degrees"),
+            ("[augment]\njitter = -0.1\n", "augment.jitter"),
+            ("[augment]\njitter = 0.5\n", "augment.jitter"),
+        ] {
+            let e = parse(text).unwrap_err().to_string();
+            assert!(e.contains(key), "{text}: {e}");
+        }
+        let e = parse("[loss]\nreconstruction = \"cubic\"\n").unwrap_err().to_string();
+        assert!(e.contains("cubic"), "{e}");
+    }
+
+    #[test]
+    fn the_up_axis_comes_from_the_config_then_the_dataset() {
+        let c = parse("").unwrap();
+        assert_eq!(c.up_axis, None);
+        assert!(!c.to_toml().contains("up_axis"));
+        assert_eq!(c.resolved_up_axis(Some(2)), 2);
+        assert_eq!(c.resolved_up_axis(None), DEFAULT_UP_AXIS);
+        let c = parse("up_axis = 0\n").unwrap();
+        assert_eq!(c.resolved_up_axis(Some(2)), 0);
+    }
+
+    #[test]
+    fn kl_and_point_weights_reach_every_released_phase() {
+        let c = parse("[schedule]\nkl = 0.01\nrecon_points = 0.5\npriors = \"none\"\n").unwrap();
+        let phases = c.schedule.schedule().phases;
+        assert_eq!(phases.len(), 4);
+        assert!(phases.iter().all(|p| p.weights.kl == 0.01 && p.weights.recon_points == 0.5));
+        let d = parse("").unwrap().schedule.schedule().phases;
+        assert!(
+            d.iter().all(|p| p.weights.recon_points == 0.0
+                && p.weights.kl == crate::schedule::DEFAULT_KL_WEIGHT)
+        );
+        let e = parse("[schedule]\nrecon_points = -1.0\n").unwrap_err().to_string();
+        assert!(e.contains("recon_points"), "{e}");
     }
 
     #[test]

@@ -91,5 +91,5 @@ pub fn load_shapes(
         });
     }
     let faces = dataset.meshes[indices[0]].faces.clone();
-    Ok((TrainingSet { faces, shapes }, report))
+    Ok((TrainingSet { faces, shapes, up_axis: dataset.manifest.up_axis }, report))
 }

@@ -25,12 +25,16 @@ pub mod align;
 pub mod config;
 pub mod data;
 pub mod inference;
+pub mod recipe;
 pub mod schedule;
 pub mod trainer;
 
-pub use config::{Priors, TrainConfig};
+pub use config::{
+    AugmentSection, DEFAULT_UP_AXIS, ErrorFormName, LengthUnit, LossSection, Priors, TrainConfig,
+};
 pub use data::{LoadReport, load_shapes, load_training_set};
 pub use inference::{TrainedModel, record_dataset, recorded_dataset};
+pub use recipe::Recipe;
 pub use trainer::{
     Silent, StepLog, TrainError, TrainObserver, TrainOutcome, Trainer, TrainingSet, TrainingShape,
 };

@@ -34,6 +34,9 @@ pub struct TermWeights {
     pub disent_int: f64,
     /// Disentanglement of the extrinsic part (paper eq. 6, non-isometric pairs).
     pub disent_ext: f64,
+    /// Point-wise reconstruction in the data's frame (`limp_losses::reconstruction_points`;
+    /// not in the paper: it pins the decodings' orientation, which no distance term sees).
+    pub recon_points: f64,
 }
 
 impl TermWeights {
@@ -55,6 +58,7 @@ impl TermWeights {
     pub fn scaled(&self, interp_scale: f64, disent_scale: f64) -> TermWeights {
         TermWeights {
             recon: self.recon,
+            recon_points: self.recon_points,
             kl: self.kl,
             interp_geodesic: self.interp_geodesic * interp_scale,
             interp_local_euclidean: self.interp_local_euclidean * interp_scale,
@@ -63,9 +67,10 @@ impl TermWeights {
         }
     }
 
-    fn iter(&self) -> [(&'static str, f64); 6] {
+    fn iter(&self) -> [(&'static str, f64); 7] {
         [
             ("recon", self.recon),
+            ("recon_points", self.recon_points),
             ("kl", self.kl),
             ("interp_geodesic", self.interp_geodesic),
             ("interp_local_euclidean", self.interp_local_euclidean),
@@ -153,6 +158,7 @@ impl Schedule {
         let kl = DEFAULT_KL_WEIGHT;
         let w = |interp_geodesic, interp_local_euclidean, disent_int, disent_ext| TermWeights {
             recon: 1.0,
+            recon_points: 0.0,
             kl,
             interp_geodesic,
             interp_local_euclidean,
@@ -187,8 +193,12 @@ impl Schedule {
     pub fn without_priors(&self) -> Self {
         let mut s = self.clone();
         for p in &mut s.phases {
-            p.weights =
-                TermWeights { recon: p.weights.recon, kl: p.weights.kl, ..Default::default() };
+            p.weights = TermWeights {
+                recon: p.weights.recon,
+                recon_points: p.weights.recon_points,
+                kl: p.weights.kl,
+                ..Default::default()
+            };
         }
         s
     }

@@ -15,7 +15,7 @@
 //! A term that cannot be evaluated on a degenerate decoding is skipped for that step and
 //! counted; too many consecutive bad steps stop the run with the last good checkpoint intact.
 
-use crate::config::TrainConfig;
+use crate::config::{LengthUnit, TrainConfig};
 use crate::schedule::{Schedule, TermWeights};
 use heat_geodesics::{HeatOptions, TimeStep};
 use limp_data::{PairKind, PairSampler};
@@ -58,6 +58,8 @@ pub struct TrainingSet {
     pub faces: Vec<[u32; 3]>,
     /// The shapes.
     pub shapes: Vec<TrainingShape>,
+    /// The dataset's up axis, when its manifest names one.
+    pub up_axis: Option<usize>,
 }
 
 impl TrainingSet {
@@ -108,6 +110,19 @@ impl TrainingSet {
             return Err(TrainError::Data { message: format!("face {f} indexes a vertex ≥ {n}") });
         }
         Ok(())
+    }
+
+    /// The mean geodesic distance between two distinct points of a shape, averaged over the
+    /// shapes (from their target matrices).
+    pub fn mean_geodesic_distance(&self) -> f64 {
+        let n = self.num_vertices();
+        if n < 2 || self.shapes.is_empty() {
+            return 0.0;
+        }
+        let per_shape = |shape: &TrainingShape| {
+            shape.geodesic.iter().map(|&d| f64::from(d)).sum::<f64>() / (n * (n - 1)) as f64
+        };
+        self.shapes.iter().map(per_shape).sum::<f64>() / self.shapes.len() as f64
     }
 
     fn targets(&self, index: usize) -> Result<ShapeTargets<'_>, BoxError> {
@@ -307,6 +322,19 @@ pub struct Trainer {
     evaluator: LossEvaluator,
     has_isometric_pairs: bool,
     has_non_isometric_pairs: bool,
+    /// Bounding-box diagonal of the first training shape: the unit of `augment.jitter`.
+    diagonal: f64,
+    /// What the weights of the reconstruction, the Euclidean and the geodesic terms are
+    /// multiplied by to measure their absolute errors in `loss.unit` (1 in data units).
+    unit_factors: UnitFactors,
+}
+
+/// Weight factors that turn errors in data units into errors in the config's unit of length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct UnitFactors {
+    reconstruction: f64,
+    euclidean: f64,
+    geodesic: f64,
 }
 
 impl Trainer {
@@ -315,12 +343,13 @@ impl Trainer {
     /// Every check that can fail happens here, before any training step: the data, the config
     /// against the data, and on resume the config against the run's own.
     pub fn new(
-        config: TrainConfig,
+        mut config: TrainConfig,
         data: TrainingSet,
         dir: &Path,
         resume: bool,
     ) -> Result<Self, TrainError> {
         data.validate()?;
+        config.up_axis = Some(config.resolved_up_axis(data.up_axis));
         let paths = RunPaths { dir: dir.to_path_buf() };
         let io = |path: &Path| {
             let path = path.to_path_buf();
@@ -405,13 +434,30 @@ impl Trainer {
             },
         )
         .map_err(|e| TrainError::Data { message: format!("the shared faces: {e}") })?;
-        let evaluator = LossEvaluator::new(Box::new(geodesic), LossOptions::default())
+        let options = LossOptions { terms: config.loss.term_options(), ..LossOptions::default() };
+        let evaluator = LossEvaluator::new(Box::new(geodesic), options)
             .map_err(|e| TrainError::Config { message: e.to_string() })?;
 
         let mut probe = pair_sampler(&data, 0);
         let has_isometric_pairs = probe.sample(PairKind::Isometric).is_ok();
         let has_non_isometric_pairs = probe.sample(PairKind::NonIsometric).is_ok();
         let schedule = config.schedule.schedule();
+        let diagonal = bounding_box_diagonal(&data.shapes[0].positions);
+        let unit = match config.loss.unit {
+            LengthUnit::Data => 1.0,
+            LengthUnit::MeanDistance => data.mean_geodesic_distance(),
+        };
+        if !(unit.is_finite() && unit > 0.0) {
+            return Err(TrainError::Data {
+                message: format!("the training shapes' mean geodesic distance is {unit}"),
+            });
+        }
+        let factor = |form: crate::config::ErrorFormName| unit.powi(-form.length_power());
+        let unit_factors = UnitFactors {
+            reconstruction: factor(config.loss.reconstruction),
+            euclidean: factor(config.loss.euclidean),
+            geodesic: factor(config.loss.geodesic),
+        };
         Ok(Self {
             config,
             schedule,
@@ -421,6 +467,8 @@ impl Trainer {
             evaluator,
             has_isometric_pairs,
             has_non_isometric_pairs,
+            diagonal,
+            unit_factors,
         })
     }
 
@@ -610,25 +658,18 @@ impl Trainer {
         StepBatch { shapes, plan: LatentPlan { decoded, kl_weight: weights.kl }, requests }
     }
 
-    /// The encoder input of a batch, each shape rotated about the up axis when augmenting.
+    /// The encoder input of a batch, each shape augmented by [`augment_shape`] with the
+    /// config's rotation range and jitter (a fraction of the template's bounding-box diagonal).
     fn encoder_input(&self, batch: &StepBatch, seed: u64) -> Vec<[f32; 3]> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let up = self.config.up_axis;
-        let (a, b) = ((up + 1) % 3, (up + 2) % 3);
+        let augment = Augment {
+            up_axis: self.config.resolved_up_axis(self.data.up_axis),
+            max_angle: self.config.augment.rotation_degrees.to_radians(),
+            jitter: self.config.augment.jitter * self.diagonal,
+        };
         let mut out = Vec::with_capacity(batch.shapes.len() * self.data.num_vertices());
         for &shape in &batch.shapes {
-            let angle: f64 = if self.config.augment_rotation {
-                rng.gen_range(0.0..std::f64::consts::TAU)
-            } else {
-                0.0
-            };
-            let (s, c) = angle.sin_cos();
-            for p in &self.data.shapes[shape].positions {
-                let mut q = *p;
-                q[a] = c * p[a] - s * p[b];
-                q[b] = s * p[a] + c * p[b];
-                out.push([q[0] as f32, q[1] as f32, q[2] as f32]);
-            }
+            augment_shape(&self.data.shapes[shape].positions, &augment, &mut rng, &mut out);
         }
         out
     }
@@ -638,13 +679,15 @@ impl Trainer {
         let started = Instant::now();
         let step = self.model.step();
         let (phase, phase_name, weights) = self.effective_weights(step);
+        let unit = self.unit_factors;
         self.evaluator
             .set_weights(limp_losses::TermWeights {
-                reconstruction: weights.recon,
-                interpolation_geodesic: weights.interp_geodesic,
-                interpolation_local_euclidean: weights.interp_local_euclidean,
-                disent_intrinsic: weights.disent_int,
-                disent_extrinsic: weights.disent_ext,
+                reconstruction: weights.recon * unit.reconstruction,
+                interpolation_geodesic: weights.interp_geodesic * unit.geodesic,
+                interpolation_local_euclidean: weights.interp_local_euclidean * unit.euclidean,
+                disent_intrinsic: weights.disent_int * unit.euclidean,
+                disent_extrinsic: weights.disent_ext * unit.geodesic,
+                reconstruction_points: weights.recon_points,
             })
             .expect("schedule weights are validated finite and non-negative");
         let batch = self.draw_batch(step, attempt, &weights);
@@ -793,6 +836,60 @@ impl BadSteps {
     }
 }
 
+/// One draw of the encoder-input augmentation.
+#[derive(Debug, Clone, Copy)]
+struct Augment {
+    /// The axis rotated about: 0, 1 or 2.
+    up_axis: usize,
+    /// Angles are uniform in ±this (radians); 0 = no rotation.
+    max_angle: f64,
+    /// Per-vertex offsets are uniform in ±this per coordinate (data units); 0 = none.
+    jitter: f64,
+}
+
+/// Appends `positions` rotated about the up axis by an angle uniform in ±`max_angle`, then
+/// each vertex moved by an offset uniform in ±`jitter` per coordinate (torch_geometric's
+/// `RandomRotate` and `RandomTranslate`, as the authors augment FAUST).
+fn augment_shape(
+    positions: &[[f64; 3]],
+    augment: &Augment,
+    rng: &mut impl Rng,
+    out: &mut Vec<[f32; 3]>,
+) {
+    let (a, b) = ((augment.up_axis + 1) % 3, (augment.up_axis + 2) % 3);
+    let angle = if augment.max_angle > 0.0 {
+        rng.gen_range(-augment.max_angle..=augment.max_angle)
+    } else {
+        0.0
+    };
+    let (s, c) = angle.sin_cos();
+    let jitter = augment.jitter;
+    for p in positions {
+        let mut q = *p;
+        q[a] = c * p[a] - s * p[b];
+        q[b] = s * p[a] + c * p[b];
+        if jitter > 0.0 {
+            for coordinate in &mut q {
+                *coordinate += rng.gen_range(-jitter..=jitter);
+            }
+        }
+        out.push([q[0] as f32, q[1] as f32, q[2] as f32]);
+    }
+}
+
+/// The length of the diagonal of the axis-aligned box around `points`.
+fn bounding_box_diagonal(points: &[[f64; 3]]) -> f64 {
+    let mut low = [f64::INFINITY; 3];
+    let mut high = [f64::NEG_INFINITY; 3];
+    for p in points {
+        for k in 0..3 {
+            low[k] = low[k].min(p[k]);
+            high[k] = high[k].max(p[k]);
+        }
+    }
+    (0..3).map(|k| (high[k] - low[k]).powi(2)).sum::<f64>().sqrt()
+}
+
 fn pair_sampler(data: &TrainingSet, seed: u64) -> PairSampler {
     PairSampler::new(
         data.shapes.iter().enumerate().map(|(i, s)| (i, s.style.clone(), s.pose.clone())),
@@ -840,6 +937,80 @@ mod tests {
         assert!(guard.record(Some("c")).is_ok());
         assert!(guard.record(Some("d")).is_ok());
         assert_eq!(guard.record(Some("e")), Err((3, "e".to_string())));
+    }
+
+    fn points() -> Vec<[f64; 3]> {
+        (0..40)
+            .map(|k| {
+                let t = k as f64 * 0.37;
+                [t.cos() * (1.0 + 0.1 * k as f64), 0.05 * k as f64 - 1.0, t.sin() * 0.7]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn augmentation_rotates_about_the_up_axis_within_its_range() {
+        let points = points();
+        let max_angle = 36f64.to_radians();
+        for up_axis in 0..3 {
+            let (a, b) = ((up_axis + 1) % 3, (up_axis + 2) % 3);
+            let augment = Augment { up_axis, max_angle, jitter: 0.0 };
+            let mut rng = ChaCha8Rng::seed_from_u64(up_axis as u64);
+            let (mut lowest, mut highest) = (f64::INFINITY, f64::NEG_INFINITY);
+            for _ in 0..200 {
+                let mut out = Vec::new();
+                augment_shape(&points, &augment, &mut rng, &mut out);
+                // The angle of point 5 about the up axis before and after.
+                let (p, q) = (points[5], out[5]);
+                let angle = (q[b] as f64).atan2(q[a] as f64) - p[b].atan2(p[a]);
+                let angle = (angle + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI;
+                lowest = lowest.min(angle);
+                highest = highest.max(angle);
+                for (p, q) in points.iter().zip(&out) {
+                    // Heights and distances to the axis are kept: a rotation about it.
+                    assert!((q[up_axis] as f64 - p[up_axis]).abs() < 1e-6);
+                    let r = (p[a] * p[a] + p[b] * p[b]).sqrt();
+                    let s = ((q[a] * q[a] + q[b] * q[b]) as f64).sqrt();
+                    assert!((r - s).abs() < 1e-5, "{r} vs {s}");
+                    // The same angle for every point.
+                    let angle_k = (q[b] as f64).atan2(q[a] as f64) - p[b].atan2(p[a]);
+                    let diff = (angle_k - angle).rem_euclid(std::f64::consts::TAU);
+                    assert!(diff < 1e-4 || diff > std::f64::consts::TAU - 1e-4);
+                }
+            }
+            assert!(lowest >= -max_angle - 1e-5 && highest <= max_angle + 1e-5);
+            assert!(lowest < -0.8 * max_angle && highest > 0.8 * max_angle, "{lowest} {highest}");
+        }
+        // No range, no jitter: the data itself.
+        let mut out = Vec::new();
+        let none = Augment { up_axis: 1, max_angle: 0.0, jitter: 0.0 };
+        augment_shape(&points, &none, &mut ChaCha8Rng::seed_from_u64(0), &mut out);
+        for (p, q) in points.iter().zip(&out) {
+            assert_eq!(*q, [p[0] as f32, p[1] as f32, p[2] as f32]);
+        }
+    }
+
+    #[test]
+    fn jitter_moves_each_vertex_within_its_bound() {
+        let points = points();
+        let augment = Augment { up_axis: 1, max_angle: 0.0, jitter: 0.01 };
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let (mut largest, mut sum, mut count) = (0.0f64, 0.0, 0);
+        for _ in 0..50 {
+            let mut out = Vec::new();
+            augment_shape(&points, &augment, &mut rng, &mut out);
+            for (p, q) in points.iter().zip(&out) {
+                for c in 0..3 {
+                    let d = q[c] as f64 - p[c];
+                    largest = largest.max(d.abs());
+                    sum += d;
+                    count += 1;
+                }
+            }
+        }
+        assert!(largest <= 0.01 + 1e-6 && largest > 0.009, "{largest}");
+        assert!((sum / count as f64).abs() < 1e-3, "offsets are centred");
     }
 
     #[test]

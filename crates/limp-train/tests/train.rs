@@ -3,7 +3,10 @@
 
 use heat_geodesics::{HeatOptions, Sources};
 use limp_train::schedule::{Phase, Schedule, TermWeights};
-use limp_train::{Silent, TrainConfig, TrainOutcome, Trainer, TrainingSet, TrainingShape, trainer};
+use limp_train::{
+    ErrorFormName, LengthUnit, Silent, TrainConfig, TrainOutcome, Trainer, TrainingSet,
+    TrainingShape, trainer,
+};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
@@ -42,7 +45,7 @@ fn tiny_family() -> TrainingSet {
             });
         }
     }
-    TrainingSet { faces: sphere.faces.clone(), shapes }
+    TrainingSet { faces: sphere.faces.clone(), shapes, up_axis: None }
 }
 
 /// Four short phases with every term, so one run crosses every phase boundary.
@@ -54,6 +57,7 @@ fn tiny_config() -> TrainConfig {
         interp_local_euclidean: l,
         disent_int: i,
         disent_ext: e,
+        recon_points: 0.25,
     };
     let phases = [
         ("reconstruction", 30, w(0.0, 0.0, 0.0, 0.0)),
@@ -174,6 +178,51 @@ fn trains_through_every_phase_and_resumes_bit_for_bit() {
 }
 
 #[test]
+fn the_unit_of_length_scales_the_weights_of_absolute_errors_only() {
+    let data = tiny_family();
+    let mean = data.mean_geodesic_distance();
+    // The mean of the off-diagonal target entries, recomputed.
+    let n = data.num_vertices();
+    let expected: f64 = data
+        .shapes
+        .iter()
+        .map(|s| s.geodesic.iter().map(|&d| f64::from(d)).sum::<f64>() / (n * (n - 1)) as f64)
+        .sum::<f64>()
+        / data.shapes.len() as f64;
+    assert!((mean - expected).abs() < 1e-12 && mean > 0.0);
+    let first_step_weights = |unit: LengthUnit, reconstruction: ErrorFormName, name: &str| {
+        let mut config = tiny_config();
+        config.loss.unit = unit;
+        config.loss.reconstruction = reconstruction;
+        let dir = run_dir(name);
+        let mut trainer = Trainer::new(config, data.clone(), &dir, false).unwrap();
+        trainer.run(Some(1), &AtomicBool::new(false), &mut Silent).unwrap();
+        let logs = trainer::read_metrics(&trainer.paths().metrics()).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        logs[0].terms.iter().map(|t| (t.name.clone(), t.weight)).collect::<Vec<_>>()
+    };
+    let weight = |terms: &[(String, f64)], name: &str| {
+        terms.iter().find(|(n, _)| n == name).map(|(_, w)| *w).unwrap()
+    };
+    for (form, power) in [(ErrorFormName::Absolute, 2), (ErrorFormName::Squared, 4)] {
+        let data_units = first_step_weights(LengthUnit::Data, form, "unit-data");
+        let mean_units = first_step_weights(LengthUnit::MeanDistance, form, "unit-mean");
+        let ratio = weight(&mean_units, "reconstruction") / weight(&data_units, "reconstruction");
+        assert!((ratio - mean.powi(-power)).abs() < 1e-9 * ratio, "{form:?}: {ratio}");
+        // The point-wise term has no unit: its weight is the same.
+        assert_eq!(
+            weight(&mean_units, "reconstruction-points"),
+            weight(&data_units, "reconstruction-points")
+        );
+    }
+    // A relative error is the same in any unit.
+    let data_units = first_step_weights(LengthUnit::Data, ErrorFormName::Relative, "unit-rel-d");
+    let mean_units =
+        first_step_weights(LengthUnit::MeanDistance, ErrorFormName::Relative, "unit-rel-m");
+    assert_eq!(weight(&mean_units, "reconstruction"), weight(&data_units, "reconstruction"));
+}
+
+#[test]
 fn a_stop_request_writes_a_checkpoint() {
     let data = tiny_family();
     let dir = run_dir("stop");
@@ -220,11 +269,24 @@ fn trains_on_a_procedural_dataset_directory() {
         limp_train::load_training_set(&data_dir, limp_data::Split::Train).unwrap();
     assert_eq!((report.cached, report.computed), (6, 0));
     assert_eq!(again, data);
+    // The procedural family is z-up, and its manifest says so.
+    assert_eq!(data.up_axis, Some(2));
 
     let mut config = tiny_config();
     config.geodesic.sources = 8;
+    assert_eq!(config.up_axis, None);
     let dir = run_dir("procedural-run");
-    let mut trainer = Trainer::new(config, data, &dir, false).unwrap();
+    let mut trainer = Trainer::new(config.clone(), data.clone(), &dir, false).unwrap();
+    // The run's config records the axis it trains with: the dataset's.
+    let saved = TrainConfig::read(&trainer.paths().config()).unwrap();
+    assert_eq!(saved.up_axis, Some(2));
+    // An explicit axis in the config wins over the dataset's.
+    let explicit_dir = run_dir("procedural-explicit-axis");
+    let explicit = TrainConfig { up_axis: Some(0), ..config };
+    let other = Trainer::new(explicit, data.clone(), &explicit_dir, false).unwrap();
+    assert_eq!(TrainConfig::read(&other.paths().config()).unwrap().up_axis, Some(0));
+    drop(other);
+    let _ = std::fs::remove_dir_all(&explicit_dir);
     let total = trainer.schedule().total_steps() as u64;
     assert_eq!(
         trainer.run(None, &AtomicBool::new(false), &mut Silent).unwrap(),

@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use limp_data::{ProceduralOptions, Split, TemplateOptions};
 use limp_train::schedule::{Phase, Schedule, TermWeights};
-use limp_train::{Silent, TrainConfig, TrainedModel, Trainer};
+use limp_train::{AugmentSection, Silent, TrainConfig, TrainedModel, Trainer};
 
 /// Where the fixture lives and what it was made with.
 pub struct Fixture {
@@ -48,14 +48,19 @@ pub fn train_config() -> TrainConfig {
         interp_local_euclidean: interp_local,
         disent_int,
         disent_ext,
+        recon_points: 0.0,
     };
     let phases = vec![
         Phase { name: "reconstruction".into(), steps: 450, weights: weights(0.0, 0.0, 0.0) },
         Phase { name: "disentanglement".into(), steps: 100, weights: weights(0.0, 1.0, 0.05) },
     ];
     // The procedural family stands on the xy plane (z up).
-    let mut config =
-        TrainConfig { seed: 3, augment_rotation: false, up_axis: 2, ..TrainConfig::default() };
+    let mut config = TrainConfig {
+        seed: 3,
+        augment: AugmentSection { rotation_degrees: 0.0, jitter: 0.0 },
+        up_axis: Some(2),
+        ..TrainConfig::default()
+    };
     config.optimizer.learning_rate = 1e-2;
     config.batch.shapes = 6;
     config.batch.interpolation_pairs = 2;

@@ -89,6 +89,7 @@ pub fn run(args: Args) -> Result<()> {
             "distortion": limp_eval::report::DISTORTION_DEFINITION,
             "disentanglement_error": limp_eval::report::DISENTANGLEMENT_DEFINITION,
             "reconstruction_error": limp_eval::report::RECONSTRUCTION_DEFINITION,
+            "frame": limp_eval::report::FRAME_DEFINITION,
         },
     });
     let metrics_path = out.join("metrics.json");
@@ -105,7 +106,7 @@ pub fn run(args: Args) -> Result<()> {
             view: limp_render::View {
                 yaw_degrees: args.yaw,
                 pitch_degrees: args.pitch,
-                up_axis: args.up_axis.unwrap_or(model.config().up_axis),
+                up_axis: args.up_axis.unwrap_or(model.config().resolved_up_axis(None)),
             },
             ..FigureOptions::default()
         };

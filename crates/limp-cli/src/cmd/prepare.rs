@@ -103,6 +103,11 @@ pub struct Args {
     /// Do not compute the geodesic targets (`limp train` computes them on its first load).
     #[arg(long, requires = "from")]
     pub no_targets: bool,
+    /// The shapes' up axis written to dataset.toml (0 = x, 1 = y, 2 = z): training rotates
+    /// about it and figures draw it up. Default: y for faust and scape, z for --procedural,
+    /// unknown (y when used) for tosca and generic.
+    #[arg(long, value_name = "AXIS", conflicts_with = "procedural", value_parser = clap::value_parser!(u8).range(0..=2))]
+    pub up_axis: Option<u8>,
     /// Output dataset directory.
     #[arg(long, short = 'o')]
     pub out: PathBuf,
@@ -143,6 +148,14 @@ pub enum Layout {
 }
 
 impl Layout {
+    /// The up axis of the layout's data when it is known: FAUST and SCAPE are y-up.
+    fn up_axis(self) -> Option<usize> {
+        match self {
+            Self::Faust | Self::Scape => Some(1),
+            Self::Tosca | Self::Generic => None,
+        }
+    }
+
     fn name(self) -> &'static str {
         match self {
             Self::Faust => "faust",
@@ -265,7 +278,10 @@ fn run_from(from: &Path, args: &Args) -> Result<()> {
 
     // === Write provenance, meshes, kept map, and the manifest last
     let shapes = output_entries(&scanned.shapes, args.format)?;
-    let manifest = DatasetManifest::new(name, shapes);
+    let up_axis = args.up_axis.map(usize::from).or(layout.up_axis());
+    let manifest = DatasetManifest::new(name, shapes)
+        .with_up_axis(up_axis)
+        .with_layout(Some(layout.name().to_string()));
     let record = provenance(from, layout, rule, &meshes[0], &reduced, &quality);
     stages.time("write", || {
         write_dataset(out, previous.as_ref(), &manifest, &reduced, &record)?;

@@ -4,7 +4,7 @@
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use limp_data::Split;
-use limp_train::{StepLog, TrainConfig, TrainObserver, TrainOutcome, Trainer, trainer};
+use limp_train::{Recipe, StepLog, TrainConfig, TrainObserver, TrainOutcome, Trainer, trainer};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -14,9 +14,13 @@ use std::time::Instant;
 /// Arguments of `limp train`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Training config (TOML); the defaults when omitted.
-    #[arg(long)]
+    /// Training config (TOML). Without it and without --recipe: the recipe of the dataset's
+    /// layout (faust, procedural), else the defaults.
+    #[arg(long, conflicts_with = "recipe")]
     pub config: Option<PathBuf>,
+    /// A named recipe (procedural, procedural-quick, faust) instead of --config.
+    #[arg(long, value_name = "NAME")]
+    pub recipe: Option<String>,
     /// Dataset directory (holds dataset.toml).
     #[arg(long)]
     pub data: PathBuf,
@@ -33,14 +37,31 @@ pub struct Args {
 
 /// Runs `limp train`.
 pub fn run(args: Args) -> Result<()> {
-    let config = match &args.config {
-        Some(path) => TrainConfig::read(path)?,
-        None if args.resume => {
+    let config = match (&args.config, &args.recipe) {
+        (Some(path), _) => TrainConfig::read(path)?,
+        (None, Some(name)) => {
+            let recipe = Recipe::from_name(name).map_err(anyhow::Error::msg)?;
+            eprintln!("config: recipe `{}`", recipe.name());
+            recipe.config()?
+        }
+        (None, None) if args.resume => {
             let path = args.out.join("train.toml");
             TrainConfig::read(&path)
                 .with_context(|| "resuming without --config reads the run's own train.toml")?
         }
-        None => TrainConfig::default(),
+        (None, None) => {
+            let manifest = limp_data::DatasetManifest::read(&args.data)?;
+            match manifest.layout.as_deref().and_then(Recipe::for_layout) {
+                Some(recipe) => {
+                    eprintln!(
+                        "config: recipe `{}` (the dataset's layout; --config or --recipe to choose another)",
+                        recipe.name()
+                    );
+                    recipe.config()?
+                }
+                None => TrainConfig::default(),
+            }
+        }
     };
     let started = Instant::now();
     let (data, report) = limp_train::load_training_set(&args.data, Split::Train)?;
@@ -159,6 +180,7 @@ fn short(term: &str) -> &str {
         "interpolation-local-euclidean" => "interp_l",
         "disent-intrinsic" => "int",
         "disent-extrinsic" => "ext",
+        "reconstruction-points" => "points",
         other => other,
     }
 }

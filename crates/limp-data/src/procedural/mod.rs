@@ -531,7 +531,10 @@ pub fn write_procedural_dataset(
             },
         })
         .collect();
-    let manifest = DatasetManifest::new("procedural", shapes);
+    // The creature stands on the xy plane.
+    let manifest = DatasetManifest::new("procedural", shapes)
+        .with_up_axis(Some(2))
+        .with_layout(Some("procedural".into()));
     manifest.write(dir)?;
     let record =
         ProceduralRecord { options: options.clone(), template: family.stats(), styles, poses };
