@@ -36,6 +36,7 @@ fn trained_run(root: &Path) -> (PathBuf, PathBuf) {
         disent_int: 0.0,
         disent_ext: 0.0,
         recon_points: 0.0,
+        recon_local: 0.0,
     };
     let mut config = TrainConfig { seed: 1, up_axis: Some(2), ..TrainConfig::default() };
     config.batch.shapes = 4;

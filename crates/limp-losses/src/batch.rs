@@ -4,14 +4,15 @@
 use crate::sampling::mix_seed;
 use crate::terms::{
     ShapeTargets, TermOptions, TermOutput, disent_extrinsic, disent_intrinsic,
-    interpolation_geodesic, interpolation_local_euclidean, reconstruction, reconstruction_points,
+    interpolation_geodesic, interpolation_local_euclidean, reconstruction, reconstruction_local,
+    reconstruction_points,
 };
 use crate::{LossError, Metric, Reduction};
 use rayon::prelude::*;
 
-/// The six terms a batch can hold (the interpolation of Eq. (3) counts as two: its geodesic
+/// The seven terms a batch can hold (the interpolation of Eq. (3) counts as two: its geodesic
 /// and its local-Euclidean halves have their own weights in the training schedule; the
-/// reconstruction has its distance-matrix form, Eq. (2), and a point-wise one).
+/// reconstruction has its distance-matrix form, Eq. (2), a point-wise one and a local one).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum TermKind {
     /// Eq. (2), [`reconstruction`].
@@ -26,17 +27,20 @@ pub enum TermKind {
     DisentExtrinsic,
     /// The point-wise reconstruction in the data's frame, [`reconstruction_points`].
     ReconstructionPoints,
+    /// The local-Euclidean metric on the reconstruction, [`reconstruction_local`].
+    ReconstructionLocal,
 }
 
 impl TermKind {
     /// Every kind, in the order of [`BatchLoss::terms`].
-    pub const ALL: [TermKind; 6] = [
+    pub const ALL: [TermKind; 7] = [
         TermKind::Reconstruction,
         TermKind::InterpolationGeodesic,
         TermKind::InterpolationLocalEuclidean,
         TermKind::DisentIntrinsic,
         TermKind::DisentExtrinsic,
         TermKind::ReconstructionPoints,
+        TermKind::ReconstructionLocal,
     ];
 
     /// A short name for logs.
@@ -48,6 +52,7 @@ impl TermKind {
             TermKind::DisentIntrinsic => "disent-intrinsic",
             TermKind::DisentExtrinsic => "disent-extrinsic",
             TermKind::ReconstructionPoints => "reconstruction-points",
+            TermKind::ReconstructionLocal => "reconstruction-local",
         }
     }
 
@@ -72,6 +77,8 @@ pub struct TermWeights {
     pub disent_extrinsic: f64,
     /// Weight of [`TermKind::ReconstructionPoints`].
     pub reconstruction_points: f64,
+    /// Weight of [`TermKind::ReconstructionLocal`].
+    pub reconstruction_local: f64,
 }
 
 impl Default for TermWeights {
@@ -85,6 +92,7 @@ impl Default for TermWeights {
             disent_intrinsic: 1.0,
             disent_extrinsic: 1.0,
             reconstruction_points: 0.0,
+            reconstruction_local: 0.0,
         }
     }
 }
@@ -99,6 +107,7 @@ impl TermWeights {
             TermKind::DisentIntrinsic => self.disent_intrinsic,
             TermKind::DisentExtrinsic => self.disent_extrinsic,
             TermKind::ReconstructionPoints => self.reconstruction_points,
+            TermKind::ReconstructionLocal => self.reconstruction_local,
         }
     }
 }
@@ -184,6 +193,10 @@ pub struct TermSummary {
     pub evaluated: usize,
     /// How many shapes asked for it but were skipped (see [`BatchLoss::skipped`]).
     pub skipped: usize,
+    /// The Euclidean norm of its weighted share of [`BatchLoss::gradients`] (over every
+    /// decoded vertex of the batch): how hard this term pulls on the decodings, to compare
+    /// the terms' shares of the gradient.
+    pub gradient_norm: f64,
 }
 
 /// A term that could not be evaluated on one shape; it contributes nothing (zero gradient).
@@ -284,6 +297,9 @@ impl LossEvaluator {
                         run(TermKind::ReconstructionPoints, &|| {
                             reconstruction_points(positions, &target)
                         });
+                        run(TermKind::ReconstructionLocal, &|| {
+                            reconstruction_local(positions, &target, options)
+                        });
                     }
                     TermRequest::Interpolation { first, second, alpha } => {
                         run(TermKind::InterpolationGeodesic, &|| {
@@ -359,16 +375,22 @@ impl LossEvaluator {
                 match output {
                     Ok(output) => {
                         let factor = weights.get(kind) * shape_scale[kind.index()];
+                        let mut squared = 0.0;
                         for (g, o) in gradient.iter_mut().zip(&output.gradient) {
                             for c in 0..3 {
                                 g[c] += factor * o[c];
+                                squared += (factor * o[c]).powi(2);
                             }
                         }
+                        terms[kind.index()].gradient_norm += squared;
                     }
                     Err(error) => skipped.push(SkippedTerm { shape: index, term: kind, error }),
                 }
             }
             gradients.push(gradient);
+        }
+        for summary in &mut terms {
+            summary.gradient_norm = summary.gradient_norm.sqrt();
         }
         BatchLoss { terms, total, gradients, skipped }
     }

@@ -110,5 +110,5 @@ pub use target::{DistanceTarget, LocalMask, Target};
 pub use terms::{
     ShapeTargets, TermOptions, TermOutput, disent_extrinsic, disent_intrinsic,
     interpolation_geodesic, interpolation_local_euclidean, metric_preservation, reconstruction,
-    reconstruction_points,
+    reconstruction_local, reconstruction_points,
 };

@@ -235,6 +235,22 @@ pub fn reconstruction_points(
     Ok(TermOutput { value, gradient, pairs: data.len(), rows: data.len() })
 }
 
+/// The local-Euclidean metric on a reconstruction: [`interpolation_local_euclidean`] at
+/// `α = 0` with `X_i` at both ends — the relative error of the decoded Euclidean distances
+/// over the pairs whose target geodesic distance is below `options.local_fraction` of its
+/// maximum, with the error `options.euclidean_error`.
+///
+/// Not a term of the paper, whose reconstruction is global: with an absolute global error the
+/// far pairs that carry the pose dominate, and this term keeps the decoded surface locally
+/// accurate (edge lengths, hence geodesic distances).
+pub fn reconstruction_local(
+    positions: &[[f64; 3]],
+    targets: &ShapeTargets<'_>,
+    options: &TermOptions,
+) -> Result<TermOutput, LossError> {
+    interpolation_local_euclidean(positions, targets, targets, 0.0, options)
+}
+
 /// The geodesic half of metric interpolation, Eq. (3) of the paper:
 /// `‖D_g(dec((1−α)z_i + αz_j)) − ((1−α)D_g(X_i) + αD_g(X_j))‖²` over all pairs `a ≠ b`, with the
 /// error `options.geodesic_error` (absolute, as in the released code). `positions` is the

@@ -9,7 +9,7 @@ use limp_losses::{
     DecodedShape, DistanceTarget, EuclideanMetric, LossError, LossEvaluator, LossOptions, Metric,
     MetricForward, Reduction, ShapeTargets, SourceRows, TermKind, TermOptions, TermRequest,
     TermWeights, disent_extrinsic, disent_intrinsic, interpolation_geodesic,
-    interpolation_local_euclidean, reconstruction, reconstruction_points,
+    interpolation_local_euclidean, reconstruction, reconstruction_local, reconstruction_points,
 };
 
 /// The Euclidean metric on `count` random rows per shape: a stand-in for the sampling heat metric.
@@ -68,6 +68,7 @@ fn weights() -> TermWeights {
         disent_intrinsic: 3.0,
         disent_extrinsic: 0.25,
         reconstruction_points: 1.5,
+        reconstruction_local: 0.7,
     }
 }
 
@@ -148,6 +149,17 @@ fn batch_matches_the_terms_one_by_one() {
         ok(reconstruction_points(&decoded[1], &data.targets(1))),
     ];
     let points_mean = (points[0].value + points[1].value) / 2.0;
+    let locals = [
+        ok(reconstruction_local(&decoded[0], &data.targets(0), &t)),
+        ok(reconstruction_local(&decoded[1], &data.targets(1), &t)),
+    ];
+    // It is the local-Euclidean interpolation term with the shape at both ends.
+    let same =
+        ok(interpolation_local_euclidean(&decoded[0], &data.targets(0), &data.targets(0), 0.0, &t));
+    assert_eq!(locals[0].value, same.value);
+    assert!(locals[0].value > 0.0 && locals[0].pairs > 0);
+    let local_mean = (locals[0].value + locals[1].value) / 2.0;
+    assert!(close(result.term(TermKind::ReconstructionLocal).value, local_mean));
     assert!(close(result.term(TermKind::ReconstructionPoints).value, points_mean));
     assert_eq!(result.term(TermKind::ReconstructionPoints).evaluated, 2);
     assert!(close(result.term(TermKind::InterpolationGeodesic).value, geodesic.value));
@@ -160,7 +172,8 @@ fn batch_matches_the_terms_one_by_one() {
         + w.interpolation_local_euclidean * local.value
         + w.disent_intrinsic * intrinsic.value
         + w.disent_extrinsic * extrinsic.value
-        + w.reconstruction_points * points_mean;
+        + w.reconstruction_points * points_mean
+        + w.reconstruction_local * local_mean;
     assert!(close(result.total, total));
 
     // Shape 2 feeds both halves of the interpolation; the recon shapes share the 1/2 of the mean.
@@ -170,10 +183,38 @@ fn batch_matches_the_terms_one_by_one() {
                 + w.interpolation_local_euclidean * local.gradient[v][c];
             assert!((result.gradients[2][v][c] - expected).abs() <= 1e-15 + 1e-12 * expected.abs());
             let expected = 0.5 * recon[0].gradient[v][c]
-                + 0.5 * w.reconstruction_points * points[0].gradient[v][c];
+                + 0.5 * w.reconstruction_points * points[0].gradient[v][c]
+                + 0.5 * w.reconstruction_local * locals[0].gradient[v][c];
             assert!((result.gradients[0][v][c] - expected).abs() <= 1e-15 + 1e-12 * expected.abs());
             assert!((result.gradients[3][v][c] - 3.0 * intrinsic.gradient[v][c]).abs() <= 1e-15);
         }
+    }
+    // Each term's share of the gradient: the norm of its weighted part over the batch.
+    let norm = |parts: &[(f64, &[[f64; 3]])]| -> f64 {
+        parts
+            .iter()
+            .flat_map(|(f, g)| g.iter().flatten().map(move |c| (f * c).powi(2)))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let expected = [
+        (TermKind::Reconstruction, norm(&[(0.5, &recon[0].gradient), (0.5, &recon[1].gradient)])),
+        (
+            TermKind::ReconstructionPoints,
+            norm(&[(0.75, &points[0].gradient), (0.75, &points[1].gradient)]),
+        ),
+        (
+            TermKind::ReconstructionLocal,
+            norm(&[(0.35, &locals[0].gradient), (0.35, &locals[1].gradient)]),
+        ),
+        (TermKind::InterpolationGeodesic, norm(&[(0.5, &geodesic.gradient)])),
+        (TermKind::InterpolationLocalEuclidean, norm(&[(2.0, &local.gradient)])),
+        (TermKind::DisentIntrinsic, norm(&[(3.0, &intrinsic.gradient)])),
+        (TermKind::DisentExtrinsic, norm(&[(0.25, &extrinsic.gradient)])),
+    ];
+    for (kind, norm) in expected {
+        let found = result.term(kind).gradient_norm;
+        assert!(norm > 0.0 && close(found, norm), "{kind:?}: {found} vs {norm}");
     }
 }
 
@@ -263,8 +304,10 @@ fn degenerate_shapes_are_skipped_with_zero_gradient() {
         vec![
             (0, TermKind::Reconstruction),
             (0, TermKind::ReconstructionPoints),
+            (0, TermKind::ReconstructionLocal),
             (1, TermKind::Reconstruction),
             (1, TermKind::ReconstructionPoints),
+            (1, TermKind::ReconstructionLocal),
             (2, TermKind::InterpolationGeodesic),
             (3, TermKind::DisentIntrinsic),
             (4, TermKind::DisentExtrinsic),
@@ -272,9 +315,9 @@ fn degenerate_shapes_are_skipped_with_zero_gradient() {
     );
     assert!(matches!(result.skipped[0].error, LossError::NonFinitePosition { vertex: 5 }));
     assert!(matches!(result.skipped[1].error, LossError::NonFinitePosition { vertex: 5 }));
-    assert!(matches!(result.skipped[2].error, LossError::VertexCount { decoded: 10, .. }));
     assert!(matches!(result.skipped[3].error, LossError::VertexCount { decoded: 10, .. }));
-    assert!(matches!(result.skipped[5].error, LossError::NonFinitePosition { vertex: 0 }));
+    assert!(matches!(result.skipped[4].error, LossError::VertexCount { decoded: 10, .. }));
+    assert!(matches!(result.skipped[7].error, LossError::NonFinitePosition { vertex: 0 }));
     assert_eq!(result.term(TermKind::Reconstruction).skipped, 2);
     assert_eq!(result.term(TermKind::ReconstructionPoints).skipped, 2);
     assert_eq!(result.term(TermKind::Reconstruction).evaluated, 0);

@@ -8,7 +8,7 @@ use limp_losses::{
     DistanceTarget, ErrorForm, EuclideanMetric, LocalEuclideanMetric, Metric, Reduction,
     ShapeTargets, SourceRows, Target, TermOptions, TermOutput, disent_extrinsic, disent_intrinsic,
     interpolation_geodesic, interpolation_local_euclidean, metric_preservation, reconstruction,
-    reconstruction_points,
+    reconstruction_local, reconstruction_points,
 };
 
 /// Step and tolerances of every check: h = 1e-5 leaves a truncation error ~h² and a rounding
@@ -111,6 +111,9 @@ fn point_reconstruction_is_relative_to_the_spread_and_has_exact_gradients() {
         let (first, _) = fixture.targets();
         check(&format!("reconstruction-points on {name}"), &fixture.decoded, |p| {
             ok(reconstruction_points(p, &first))
+        });
+        check(&format!("reconstruction-local on {name}"), &fixture.decoded, |p| {
+            ok(reconstruction_local(p, &first, &options()))
         });
         // Its definition: Σ|x' − x|² / Σ|x − x̄|².
         let n = fixture.first.len() as f64;

@@ -142,6 +142,12 @@ impl<D: ModelDevice> DfdxVae<D> {
         &self.adam
     }
 
+    /// Sets Adam's step size for the next updates (a learning-rate schedule calls it before
+    /// each step; the moments are kept).
+    pub fn set_learning_rate(&mut self, learning_rate: f64) {
+        self.adam.config.learning_rate = learning_rate;
+    }
+
     /// Fused (default) or reference kernels.
     pub fn set_kernels(&mut self, kernels: Kernels) {
         self.kernels = kernels;

@@ -43,11 +43,27 @@ pub struct OptimizerSection {
     pub beta2: f64,
     /// Adam's ε.
     pub epsilon: f64,
+    /// The step size at the last step, as a fraction of `learning_rate`: 1 keeps it constant;
+    /// below 1 it follows a half cosine from `learning_rate` at the first step down to
+    /// `final_factor · learning_rate` at the last.
+    pub final_factor: f64,
 }
 
 impl Default for OptimizerSection {
     fn default() -> Self {
-        Self { learning_rate: 1e-4, beta1: 0.9, beta2: 0.999, epsilon: 1e-8 }
+        Self { learning_rate: 1e-4, beta1: 0.9, beta2: 0.999, epsilon: 1e-8, final_factor: 1.0 }
+    }
+}
+
+impl OptimizerSection {
+    /// The step size of step `step` (0-based) of `total`.
+    pub fn learning_rate_at(&self, step: u64, total: u64) -> f64 {
+        if self.final_factor == 1.0 || total <= 1 {
+            return self.learning_rate;
+        }
+        let progress = (step as f64 / (total - 1) as f64).min(1.0);
+        let cosine = 0.5 * (1.0 + (std::f64::consts::PI * progress).cos());
+        self.learning_rate * (self.final_factor + (1.0 - self.final_factor) * cosine)
     }
 }
 
@@ -223,6 +239,10 @@ pub struct ScheduleSection {
     /// released preset (ignored with `custom`); 0 = off, as in the paper.
     #[serde(default)]
     pub recon_points: f64,
+    /// The weight of the local-Euclidean metric on the reconstructions in every phase of the
+    /// released preset (ignored with `custom`); 0 = off, as in the paper.
+    #[serde(default)]
+    pub recon_local: f64,
 }
 
 fn default_kl() -> f64 {
@@ -254,6 +274,7 @@ impl Default for ScheduleSection {
             priors: Priors::All,
             kl: default_kl(),
             recon_points: 0.0,
+            recon_local: 0.0,
         }
     }
 }
@@ -266,6 +287,7 @@ impl ScheduleSection {
             for phase in &mut released.phases {
                 phase.weights.kl = self.kl;
                 phase.weights.recon_points = self.recon_points;
+                phase.weights.recon_local = self.recon_local;
             }
             released
         });
@@ -422,6 +444,9 @@ impl TrainConfig {
         }
         if !(o.epsilon.is_finite() && o.epsilon > 0.0) {
             return Err(invalid("optimizer.epsilon", "must be a finite number > 0"));
+        }
+        if !(o.final_factor > 0.0 && o.final_factor <= 1.0) {
+            return Err(invalid("optimizer.final_factor", "must lie in (0, 1]"));
         }
         if self.batch.shapes < 2 {
             return Err(invalid(
@@ -610,6 +635,24 @@ mod tests {
         );
         let e = parse("[schedule]\nrecon_points = -1.0\n").unwrap_err().to_string();
         assert!(e.contains("recon_points"), "{e}");
+    }
+
+    #[test]
+    fn the_learning_rate_decays_by_half_a_cosine_when_asked() {
+        let constant = parse("[optimizer]\nlearning_rate = 0.01\n").unwrap().optimizer;
+        assert!((0..10).all(|s| constant.learning_rate_at(s, 10) == 0.01));
+        let o = parse("[optimizer]\nlearning_rate = 0.01\nfinal_factor = 0.1\n").unwrap().optimizer;
+        assert_eq!(o.learning_rate_at(0, 11), 0.01);
+        assert!((o.learning_rate_at(10, 11) - 0.001).abs() < 1e-15);
+        assert!((o.learning_rate_at(5, 11) - 0.0055).abs() < 1e-12, "halfway: the mean");
+        let rates: Vec<f64> = (0..11).map(|s| o.learning_rate_at(s, 11)).collect();
+        assert!(rates.windows(2).all(|w| w[1] < w[0]), "{rates:?}");
+        // Past the end (more --iterations than the schedule), the last rate.
+        assert_eq!(o.learning_rate_at(40, 11), o.learning_rate_at(10, 11));
+        for bad in ["0.0", "1.5", "nan"] {
+            let e = parse(&format!("[optimizer]\nfinal_factor = {bad}\n")).unwrap_err();
+            assert!(e.to_string().contains("optimizer.final_factor"), "{bad}: {e}");
+        }
     }
 
     #[test]

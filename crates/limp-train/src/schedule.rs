@@ -37,6 +37,10 @@ pub struct TermWeights {
     /// Point-wise reconstruction in the data's frame (`limp_losses::reconstruction_points`;
     /// not in the paper: it pins the decodings' orientation, which no distance term sees).
     pub recon_points: f64,
+    /// Local-Euclidean metric on the reconstruction (`limp_losses::reconstruction_local`; not
+    /// in the paper: it keeps the decoded surface locally accurate under a global absolute
+    /// reconstruction error).
+    pub recon_local: f64,
 }
 
 impl TermWeights {
@@ -59,6 +63,7 @@ impl TermWeights {
         TermWeights {
             recon: self.recon,
             recon_points: self.recon_points,
+            recon_local: self.recon_local,
             kl: self.kl,
             interp_geodesic: self.interp_geodesic * interp_scale,
             interp_local_euclidean: self.interp_local_euclidean * interp_scale,
@@ -67,10 +72,11 @@ impl TermWeights {
         }
     }
 
-    fn iter(&self) -> [(&'static str, f64); 7] {
+    fn iter(&self) -> [(&'static str, f64); 8] {
         [
             ("recon", self.recon),
             ("recon_points", self.recon_points),
+            ("recon_local", self.recon_local),
             ("kl", self.kl),
             ("interp_geodesic", self.interp_geodesic),
             ("interp_local_euclidean", self.interp_local_euclidean),
@@ -159,6 +165,7 @@ impl Schedule {
         let w = |interp_geodesic, interp_local_euclidean, disent_int, disent_ext| TermWeights {
             recon: 1.0,
             recon_points: 0.0,
+            recon_local: 0.0,
             kl,
             interp_geodesic,
             interp_local_euclidean,
@@ -196,6 +203,7 @@ impl Schedule {
             p.weights = TermWeights {
                 recon: p.weights.recon,
                 recon_points: p.weights.recon_points,
+                recon_local: p.weights.recon_local,
                 kl: p.weights.kl,
                 ..Default::default()
             };

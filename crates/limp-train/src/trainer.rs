@@ -194,6 +194,10 @@ pub struct TermLog {
     pub evaluated: usize,
     /// Decoded shapes that had to skip it.
     pub skipped: usize,
+    /// The norm of its weighted gradient with respect to the decoded positions of the step
+    /// (its share of the pull on the decoder; absent in logs written before it existed).
+    #[serde(default)]
+    pub gradient_norm: f64,
 }
 
 /// One line of `metrics.jsonl`.
@@ -678,6 +682,8 @@ impl Trainer {
     fn step_once(&mut self, attempt: u64) -> (StepLog, bool) {
         let started = Instant::now();
         let step = self.model.step();
+        let total = self.schedule.total_steps() as u64;
+        self.model.set_learning_rate(self.config.optimizer.learning_rate_at(step, total));
         let (phase, phase_name, weights) = self.effective_weights(step);
         let unit = self.unit_factors;
         self.evaluator
@@ -688,6 +694,7 @@ impl Trainer {
                 disent_intrinsic: weights.disent_int * unit.euclidean,
                 disent_extrinsic: weights.disent_ext * unit.geodesic,
                 reconstruction_points: weights.recon_points,
+                reconstruction_local: weights.recon_local * unit.euclidean,
             })
             .expect("schedule weights are validated finite and non-negative");
         let batch = self.draw_batch(step, attempt, &weights);
@@ -761,6 +768,7 @@ impl Trainer {
                                 weight: w.get(kind),
                                 evaluated: summary.evaluated,
                                 skipped: summary.skipped,
+                                gradient_norm: summary.gradient_norm,
                             });
                         }
                     }

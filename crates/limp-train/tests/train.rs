@@ -58,6 +58,7 @@ fn tiny_config() -> TrainConfig {
         disent_int: i,
         disent_ext: e,
         recon_points: 0.25,
+        recon_local: 0.5,
     };
     let phases = [
         ("reconstruction", 30, w(0.0, 0.0, 0.0, 0.0)),

@@ -49,6 +49,7 @@ pub fn train_config() -> TrainConfig {
         disent_int,
         disent_ext,
         recon_points: 0.0,
+        recon_local: 0.0,
     };
     let phases = vec![
         Phase { name: "reconstruction".into(), steps: 450, weights: weights(0.0, 0.0, 0.0) },

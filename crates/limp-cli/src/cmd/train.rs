@@ -181,6 +181,7 @@ fn short(term: &str) -> &str {
         "disent-intrinsic" => "int",
         "disent-extrinsic" => "ext",
         "reconstruction-points" => "points",
+        "reconstruction-local" => "rlocal",
         other => other,
     }
 }
