@@ -1,6 +1,7 @@
 //! Latent codes as files: JSON (names, the latent split, one code per shape) and NumPy `.npy`
 //! (a `count × L` float32 matrix, C order), both written and read back.
 
+use std::io::Write;
 use std::path::Path;
 
 use limp_model::LatentSplit;
@@ -56,7 +57,8 @@ impl LatentCodes {
         Ok(())
     }
 
-    /// Writes JSON (`.json`) or NumPy (`.npy`, names and split not kept), by extension.
+    /// Writes JSON (`.json`) or NumPy (`.npy`, names and split not kept), by extension, all or
+    /// nothing ([`limp_mesh::write_atomic`]).
     pub fn write(&self, path: &Path) -> Result<(), AppError> {
         self.validate()?;
         let bytes = match extension(path).as_deref() {
@@ -72,7 +74,8 @@ impl LatentCodes {
                 });
             }
         };
-        std::fs::write(path, bytes)
+        // All or nothing: a failed write leaves an existing codes file as it was.
+        limp_mesh::write_atomic(path, |file| file.write_all(&bytes))
             .map_err(|source| AppError::Io { path: path.to_path_buf(), source })
     }
 
@@ -263,6 +266,19 @@ mod tests {
         assert!(bad.write(&json).unwrap_err().to_string().contains("code 1"));
         let txt = dir.path().join("codes.txt");
         assert!(codes().write(&txt).is_err());
+    }
+
+    #[test]
+    fn a_failed_write_names_the_file_and_leaves_no_temporary() {
+        // A file cannot be renamed over a non-empty folder, so the write fails at the end.
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("codes.json");
+        std::fs::create_dir_all(target.join("inside")).unwrap();
+        let error = codes().write(&target).unwrap_err();
+        assert!(matches!(&error, AppError::Io { path, .. } if path == &target), "{error}");
+        let names: Vec<_> =
+            std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(names, ["codes.json"]);
     }
 
     #[test]

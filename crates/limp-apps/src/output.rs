@@ -9,8 +9,9 @@ use limp_train::align::{Reflections, RigidMotion, align};
 
 use crate::error::AppError;
 
-/// Writes a shape with `faces` to `path` (format by extension). Colours, when given, are
-/// written as PLY vertex colours; they need a `.ply` path.
+/// Writes a shape with `faces` to `path` (format by extension), all or nothing (a failed write
+/// leaves an existing file as it was). Colours, when given, are written as PLY vertex colours;
+/// they need a `.ply` path.
 pub fn write_shape(
     path: &Path,
     positions: &[[f64; 3]],
@@ -98,7 +99,7 @@ pub fn preview_meshes(
     Ok(sheet.with_caption(title))
 }
 
-/// Saves a preview as PNG.
+/// Saves a preview as PNG, all or nothing (see [`Image::save_png`]).
 pub fn save_png(image: &Image, path: &Path) -> Result<(), AppError> {
     Ok(image.save_png(path)?)
 }

@@ -1,8 +1,9 @@
-//! Runs the built `limp` binary: `limp decimate` on a mesh and on a collection, and the
-//! messages it gives on bad input.
+//! Runs the built `limp` binary: `limp decimate` on a mesh and on a collection, the messages it
+//! gives on bad input, and what it guarantees about its output (written all or nothing, never
+//! over an input, arguments checked before the work).
 
 mod common;
-use common::{limp, scratch, stderr, text};
+use common::{limp, limp_with_file_limit, listing, scratch, stderr, text};
 
 use limp_mesh::{TriMesh, generators, read_mesh, write_mesh};
 
@@ -100,5 +101,103 @@ fn bad_input_fails_with_a_message_naming_the_file() {
     ]);
     assert!(!run.status.success());
     assert!(stderr(&run).contains("b.obj"), "{}", stderr(&run));
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_failed_write_leaves_the_existing_output_and_no_temporary_file() {
+    let dir = scratch("file-limit");
+    let input = dir.join("sphere.obj");
+    write_mesh(&input, &generators::icosphere(4)).unwrap();
+    let output = dir.join("small.obj");
+    std::fs::write(&output, b"the previous output\n").unwrap();
+    // 2 000 vertices as OBJ take about 150 kB, far past the limit of 10 to 20 kB.
+    let run = limp_with_file_limit(
+        20,
+        &["decimate", text(&input), "-o", text(&output), "--vertices", "2000"],
+    );
+    assert!(!run.status.success(), "the write cannot fit under the limit");
+    assert!(stderr(&run).contains("small.obj"), "{}", stderr(&run));
+    assert_eq!(std::fs::read(&output).unwrap(), b"the previous output\n");
+    assert_eq!(listing(&dir), ["small.obj", "sphere.obj"], "no temporary file is left");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn an_output_that_is_an_input_is_refused() {
+    let dir = scratch("same-file");
+    let input = dir.join("sphere.obj");
+    write_mesh(&input, &generators::icosphere(2)).unwrap();
+    let before = std::fs::read(&input).unwrap();
+    // Spelled otherwise, the same file: paths are compared canonicalized.
+    let same = dir.join(".").join("sphere.obj");
+    let run = limp(&["decimate", text(&input), "-o", text(&same), "--vertices", "50"]);
+    assert!(!run.status.success());
+    let message = stderr(&run);
+    assert!(message.contains("is the input"), "{message}");
+    assert!(message.contains(text(&same)) && message.contains(text(&input)), "{message}");
+    assert_eq!(std::fs::read(&input).unwrap(), before);
+
+    // A collection written into its own input folder would replace every input.
+    let shapes = dir.join("shapes");
+    std::fs::create_dir_all(&shapes).unwrap();
+    write_mesh(shapes.join("a.off"), &generators::icosphere(2)).unwrap();
+    write_mesh(shapes.join("b.off"), &generators::icosphere(2)).unwrap();
+    let before = std::fs::read(shapes.join("a.off")).unwrap();
+    let run =
+        limp(&["decimate", "--collection", text(&shapes), "-o", text(&shapes), "--vertices", "50"]);
+    assert!(!run.status.success());
+    assert!(stderr(&run).contains("is the input"), "{}", stderr(&run));
+    assert_eq!(std::fs::read(shapes.join("a.off")).unwrap(), before);
+    assert_eq!(listing(&shapes), ["a.off", "b.off"]);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn bad_options_and_missing_output_folders_are_refused_before_the_work() {
+    let dir = scratch("arguments");
+    let input = dir.join("sphere.obj");
+    write_mesh(&input, &generators::icosphere(2)).unwrap();
+    let output = dir.join("out.obj");
+    let cases: [(&[&str], &str); 5] = [
+        (&["--max-error", "nan"], "--max-error NaN"),
+        (&["--max-error", "inf"], "--max-error inf"),
+        (&["--vertices", "0"], "--vertices 0"),
+        (&["--vertices", "50", "--quality-weight=-1"], "--quality-weight -1"),
+        (&["--vertices", "50", "--quality-weight", "NaN"], "--quality-weight NaN"),
+    ];
+    for (options, expected) in cases {
+        let mut args = vec!["decimate", text(&input), "-o", text(&output)];
+        args.extend_from_slice(options);
+        let run = limp(&args);
+        assert!(!run.status.success(), "{options:?}");
+        assert!(stderr(&run).contains(expected), "{options:?}: {}", stderr(&run));
+        assert!(!output.exists(), "{options:?} wrote an output");
+    }
+
+    // The missing folder is found before the decimation, which would fail here (a
+    // tetrahedron cannot be decimated below 4 vertices).
+    let tetrahedron = dir.join("tetrahedron.ply");
+    write_mesh(&tetrahedron, &generators::tetrahedron()).unwrap();
+    let missing = dir.join("nodir").join("out.obj");
+    let run = limp(&["decimate", text(&tetrahedron), "-o", text(&missing), "--vertices", "3"]);
+    assert!(!run.status.success());
+    let message = stderr(&run);
+    assert!(message.contains("nodir") && message.contains("does not exist"), "{message}");
+    assert!(!message.contains("cannot reach"), "{message}");
+
+    // A collection's output folder may be made, but not below a file.
+    let run = limp(&[
+        "decimate",
+        "--collection",
+        text(&input),
+        "-o",
+        text(&input.join("out")),
+        "--vertices",
+        "50",
+    ]);
+    assert!(!run.status.success());
+    assert!(stderr(&run).contains("is not a folder"), "{}", stderr(&run));
+    assert_eq!(listing(&dir), ["sphere.obj", "tetrahedron.ply"]);
     std::fs::remove_dir_all(dir).unwrap();
 }

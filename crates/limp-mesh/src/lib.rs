@@ -8,7 +8,9 @@
 //! - [`read_mesh`] / [`write_mesh`] (format by extension), [`read_mesh_checked`] (read, then
 //!   validate or repair, errors naming the file), stream and byte variants
 //!   ([`read_mesh_from_reader`], [`read_mesh_from_bytes`]), [`write_ply`] with a
-//!   [`PlyEncoding`] and per-vertex colors ([`write_ply_with_colors`]).
+//!   [`PlyEncoding`] and per-vertex colors ([`write_ply_with_colors`]). Writers to a path are
+//!   all or nothing: [`write_atomic`] writes a temporary file beside the target, syncs it and
+//!   renames it over, so a failed write leaves an existing file as it was.
 //! - [`TriMesh::validate`] (strict), [`TriMesh::validate_with`] and [`TriMesh::repair`] under
 //!   [`ValidationOptions`], one [`Policy`] per defect; errors are [`MeshError`], naming the
 //!   file and line (or byte offset and element), face, edge or vertex.
@@ -51,6 +53,10 @@
 //!   overlapping or zero-area triangles, which [`TriMesh::validate`] reports.
 //! - Readers load the whole file into memory first (one buffered read; then no per-vertex
 //!   allocation); there is no streaming for files larger than memory.
+//! - [`write_atomic`] (every writer to a path) needs to create a file in the target's folder,
+//!   and the renamed file is a new one: other hard links keep the old content, and the owner
+//!   becomes the writer (the permissions are copied). Devices such as `/dev/null` are written
+//!   in place, without that guarantee.
 //! - Non-manifold edges and vertices can be reported but not repaired; orientation repair
 //!   turns closed components outwards, open ones agree with their lowest-numbered face.
 #![deny(missing_docs)]
@@ -64,8 +70,8 @@ mod validate;
 pub use error::{Location, MeshError};
 pub use io::{
     ColoredMesh, MeshFormat, PlyEncoding, read_mesh, read_mesh_checked, read_mesh_from_bytes,
-    read_mesh_from_reader, read_ply_with_colors, read_ply_with_colors_from_bytes, write_mesh,
-    write_mesh_to_writer, write_ply, write_ply_to_writer, write_ply_with_colors,
+    read_mesh_from_reader, read_ply_with_colors, read_ply_with_colors_from_bytes, write_atomic,
+    write_mesh, write_mesh_to_writer, write_ply, write_ply_to_writer, write_ply_with_colors,
 };
 pub use topology::{BoundingBox, Components, MeshEdges, VertexNeighbors};
 pub use validate::{Policy, Repaired, ValidationOptions};

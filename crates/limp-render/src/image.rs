@@ -120,7 +120,9 @@ impl Image {
         Ok(bytes)
     }
 
-    /// Writes the image as a PNG file at `path`.
+    /// Writes the image as a PNG file at `path`, all or nothing: through a temporary file
+    /// beside it, synced and renamed over `path`, so a failed write leaves an existing file as
+    /// it was and no temporary file behind.
     ///
     /// # Errors
     /// Those of [`Image::encode_png`], and [`RenderError::Io`] naming `path` when the file
@@ -128,7 +130,7 @@ impl Image {
     pub fn save_png(&self, path: impl AsRef<Path>) -> Result<(), RenderError> {
         let path = path.as_ref();
         let bytes = self.encode_png()?;
-        std::fs::write(path, bytes)
+        crate::file::write_atomic(path, &bytes)
             .map_err(|source| RenderError::Io { path: path.to_path_buf(), source })
     }
 

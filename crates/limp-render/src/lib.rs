@@ -70,6 +70,7 @@
 
 mod color;
 mod error;
+mod file;
 mod font;
 mod image;
 mod plot;

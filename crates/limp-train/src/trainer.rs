@@ -984,7 +984,7 @@ mod tests {
                     // The same angle for every point.
                     let angle_k = (q[b] as f64).atan2(q[a] as f64) - p[b].atan2(p[a]);
                     let diff = (angle_k - angle).rem_euclid(std::f64::consts::TAU);
-                    assert!(diff < 1e-4 || diff > std::f64::consts::TAU - 1e-4);
+                    assert!(!(1e-4..=std::f64::consts::TAU - 1e-4).contains(&diff));
                 }
             }
             assert!(lowest >= -max_angle - 1e-5 && highest <= max_angle + 1e-5);

@@ -8,6 +8,12 @@ use limp_apps::output::PreviewOptions;
 use limp_apps::shapes::{NamedShape, load_shape, training_codes};
 use limp_train::TrainedModel;
 
+use super::checks;
+
+/// The largest preview panel side: the renderer's sample budget at its default 2 × 2
+/// supersampling.
+const MAX_PANEL_SIZE: u32 = 8192;
+
 /// Arguments every application subcommand takes.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
@@ -27,8 +33,23 @@ pub struct RunArgs {
     pub up_axis: Option<usize>,
 }
 
-/// The opened run, and the output directory made.
+impl RunArgs {
+    /// Checks the shared options and the output directory, before anything is opened or made.
+    pub fn check(&self) -> Result<()> {
+        anyhow::ensure!(
+            (1..=MAX_PANEL_SIZE).contains(&self.panel_size),
+            "--panel-size {}: must be 1 to {MAX_PANEL_SIZE} pixels",
+            self.panel_size
+        );
+        checks::up_axis("--up-axis", self.up_axis)?;
+        checks::output_folder("--out", &self.out)
+    }
+}
+
+/// The opened run, and the output directory made (after [`RunArgs::check`]). Subcommands check
+/// their own options before calling this, so that a bad one writes nothing.
 pub fn open(args: &RunArgs) -> Result<TrainedModel> {
+    args.check()?;
     let model = TrainedModel::open(&args.run, args.data.as_deref())
         .with_context(|| format!("opening the run {}", args.run.display()))?;
     std::fs::create_dir_all(&args.out)

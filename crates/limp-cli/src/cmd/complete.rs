@@ -12,6 +12,11 @@ use limp_apps::output::{Panel, preview_meshes, save_png, viewing_motion, write_s
 use limp_render::distortion_colors;
 
 use super::apps_common::{RunArgs, dataset_codes, open, preview_options, template, written};
+use super::checks;
+
+/// The files `limp complete` writes in its output directory.
+const OUTPUTS: [&str; 4] =
+    ["completion.ply", "partial_aligned.ply", "completion.json", "complete.png"];
 
 /// Arguments of `limp complete`.
 #[derive(Debug, clap::Args)]
@@ -36,6 +41,11 @@ pub struct Args {
 
 /// Runs `limp complete`.
 pub fn run(args: Args) -> Result<()> {
+    checks::positive("--step", args.step)?;
+    checks::non_negative("--prior-weight", args.prior_weight)?;
+    for name in OUTPUTS {
+        checks::not_an_input(&written(&args.run.out, name), [args.partial.as_path()])?;
+    }
     let mut model = open(&args.run)?;
     let partial = limp_mesh::read_mesh(&args.partial)
         .with_context(|| format!("reading the partial scan {}", args.partial.display()))?;

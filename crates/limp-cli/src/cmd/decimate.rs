@@ -13,6 +13,8 @@ use limp_decimate::metrics::{
 use limp_decimate::{DecimateOptions, Placement, decimate, decimate_collection};
 use limp_mesh::{MeshFormat, TriMesh, read_mesh, write_mesh};
 
+use super::checks;
+
 /// Name of the kept-vertex map written next to a decimated collection.
 const KEPT_VERTICES_FILE: &str = "kept_vertices.txt";
 
@@ -56,11 +58,20 @@ enum PlacementArg {
 
 /// Runs `limp decimate`.
 pub fn run(args: Args) -> Result<()> {
+    // === Arguments, before any mesh is read.
     let mut options = match (args.vertices, args.max_error) {
-        (Some(count), _) => DecimateOptions::vertices(count),
-        (None, Some(error)) => DecimateOptions::error(error),
+        (Some(count), _) => {
+            // The smallest mesh, one triangle, has 3 vertices.
+            checks::at_least("--vertices", count, 3)?;
+            DecimateOptions::vertices(count)
+        }
+        (None, Some(error)) => {
+            checks::non_negative("--max-error", error)?;
+            DecimateOptions::error(error)
+        }
         (None, None) => bail!("give --vertices or --max-error"),
     };
+    checks::non_negative("--quality-weight", args.quality_weight)?;
     options.placement = match args.placement {
         PlacementArg::Subset => Placement::VertexSubset,
         PlacementArg::Optimal => Placement::Optimal,
@@ -81,6 +92,8 @@ pub fn run(args: Args) -> Result<()> {
 
 fn run_single(input: &Path, output: &Path, options: &DecimateOptions) -> Result<()> {
     check_output_format(output)?;
+    checks::output_file("--output", output)?;
+    checks::not_an_input(output, [input])?;
     let mesh = read_mesh(input)?;
     let start = Instant::now();
     let out = decimate(&mesh, options)
@@ -103,6 +116,16 @@ fn run_single(input: &Path, output: &Path, options: &DecimateOptions) -> Result<
 
 fn run_collection(args: &Args, options: &DecimateOptions) -> Result<()> {
     let files = collection_files(&args.inputs)?;
+    // Every output is `OUTPUT/name`: none may be an input (as when OUTPUT is an input folder).
+    checks::output_folder("--output", &args.output)?;
+    let outputs: Vec<PathBuf> = files
+        .iter()
+        .map(|file| args.output.join(file.file_name().expect("collection files have names")))
+        .collect();
+    let kept_path = args.output.join(KEPT_VERTICES_FILE);
+    for output in outputs.iter().chain([&kept_path]) {
+        checks::not_an_input(output, files.iter().map(PathBuf::as_path))?;
+    }
     let meshes: Vec<TriMesh> = files.iter().map(read_mesh).collect::<Result<_, _>>()?;
     let (first_file, first) = (&files[0], &meshes[0]);
     for (file, mesh) in files.iter().zip(&meshes).skip(1) {
@@ -126,14 +149,11 @@ fn run_collection(args: &Args, options: &DecimateOptions) -> Result<()> {
         format!("{}: cannot create the output directory", args.output.display())
     })?;
     let results: Vec<TriMesh> = (0..meshes.len()).map(|s| out.shape_mesh(s)).collect();
-    for (file, result) in files.iter().zip(&results) {
-        let name = file.file_name().expect("collection files have names");
-        write_mesh(args.output.join(name), result)?;
+    for (output, result) in outputs.iter().zip(&results) {
+        write_mesh(output, result)?;
     }
-    let kept_path = args.output.join(KEPT_VERTICES_FILE);
     let kept: String = out.kept_vertices.iter().map(|v| format!("{v}\n")).collect();
-    fs::write(&kept_path, kept)
-        .with_context(|| format!("{}: cannot write", kept_path.display()))?;
+    checks::write_file(&kept_path, kept.as_bytes())?;
     println!(
         "{} shapes → {}: {} → {} vertices, {} faces, in {:.1} ms (kept vertices in {})",
         meshes.len(),

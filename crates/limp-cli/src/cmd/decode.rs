@@ -24,6 +24,11 @@ pub struct Args {
 
 /// Runs `limp decode`.
 pub fn run(args: Args) -> Result<()> {
+    anyhow::ensure!(
+        limp_mesh::MeshFormat::from_path(format!("decoding.{}", args.format)).is_some(),
+        "--format {}: must be ply, obj or off",
+        args.format
+    );
     let mut model = open(&args.run)?;
     let codes = LatentCodes::read(&args.codes, model.latent_split())?;
     // Decodings come out in the decoder's own frame; each is written rigidly aligned to the

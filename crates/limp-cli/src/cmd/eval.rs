@@ -8,6 +8,8 @@ use limp_train::TrainedModel;
 use std::path::PathBuf;
 use std::time::Instant;
 
+use super::checks;
+
 /// Arguments of `limp eval`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -58,13 +60,19 @@ pub enum SplitArg {
 /// Runs `limp eval`.
 pub fn run(args: Args) -> Result<()> {
     let started = Instant::now();
+    // === Arguments and the output folder, before the run is opened and measured.
+    checks::finite("--yaw", args.yaw)?;
+    checks::finite("--pitch", args.pitch)?;
+    checks::up_axis("--up-axis", args.up_axis)?;
+    let out = args.out.clone().unwrap_or_else(|| args.run.join("eval"));
+    checks::output_folder("--out", &out)?;
+
     let mut model = TrainedModel::open(&args.run, args.data.as_deref())?;
     let data_dir = model
         .dataset_dir()
         .map(PathBuf::from)
         .with_context(|| format!("{} records no dataset; pass --data", args.run.display()))?;
     let data = EvalData::load(&data_dir)?;
-    let out = args.out.clone().unwrap_or_else(|| args.run.join("eval"));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let options = EvalOptions {
         split: match args.split {
@@ -93,11 +101,9 @@ pub fn run(args: Args) -> Result<()> {
         },
     });
     let metrics_path = out.join("metrics.json");
-    std::fs::write(&metrics_path, serde_json::to_string_pretty(&json)?)
-        .with_context(|| format!("writing {}", metrics_path.display()))?;
+    checks::write_file(&metrics_path, serde_json::to_string_pretty(&json)?.as_bytes())?;
     let markdown_path = out.join("eval.md");
-    std::fs::write(&markdown_path, &markdown)
-        .with_context(|| format!("writing {}", markdown_path.display()))?;
+    checks::write_file(&markdown_path, markdown.as_bytes())?;
     print!("{markdown}");
     let measured = started.elapsed().as_secs_f64();
 

@@ -1,14 +1,14 @@
 //! `limp geodesics`: heat-method geodesic distances of a mesh (all pairs or from chosen
 //! sources) written as a float64 `.npy` matrix, one row per source.
 
-use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use heat_geodesics::{HeatGeodesicSolver, HeatOptions, Sources, TimeStep};
 use limp_mesh::read_mesh;
+
+use super::checks;
 
 /// Arguments of `limp geodesics`.
 #[derive(Debug, clap::Args)]
@@ -42,7 +42,9 @@ fn parse_sources(text: &str) -> Result<Sources> {
     }
     let list = text
         .split(',')
-        .map(|s| s.trim().parse::<u32>().with_context(|| format!("bad source index `{s}`")))
+        .map(|s| {
+            s.trim().parse::<u32>().with_context(|| format!("--sources: bad source index `{s}`"))
+        })
         .collect::<Result<Vec<_>>>()?;
     if list.is_empty() {
         bail!("--sources needs `all` or at least one index");
@@ -52,12 +54,32 @@ fn parse_sources(text: &str) -> Result<Sources> {
 
 /// Runs `limp geodesics`.
 pub fn run(args: Args) -> Result<()> {
-    let mesh = read_mesh(&args.mesh).with_context(|| format!("reading {}", args.mesh.display()))?;
+    // === Arguments and the output path, before the (possibly long) solve.
     let sources = parse_sources(&args.sources)?;
     let time_step = match (args.t_coef, args.t) {
-        (_, Some(t)) => TimeStep::Absolute(t),
-        (c, None) => TimeStep::Coefficient(c.unwrap_or(1.0)),
+        (_, Some(t)) => {
+            checks::positive("--t", t)?;
+            TimeStep::Absolute(t)
+        }
+        (c, None) => {
+            let c = c.unwrap_or(1.0);
+            checks::positive("--t-coef", c)?;
+            TimeStep::Coefficient(c)
+        }
     };
+    checks::output_file("--output", &args.output)?;
+    checks::not_an_input(&args.output, [args.mesh.as_path()])?;
+
+    let mesh = read_mesh(&args.mesh).with_context(|| format!("reading {}", args.mesh.display()))?;
+    if let Sources::Vertices(list) = &sources
+        && let Some(source) = list.iter().find(|&&s| s as usize >= mesh.num_vertices())
+    {
+        bail!(
+            "--sources: source {source} is out of range ({} has {} vertices)",
+            args.mesh.display(),
+            mesh.num_vertices()
+        );
+    }
     let options = HeatOptions {
         time_step,
         robust: !args.plain,
@@ -84,7 +106,8 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// Writes a row-major `rows × columns` f64 matrix as NumPy `.npy` (format 1.0, `<f8`, C order).
+/// Writes a row-major `rows × columns` f64 matrix as NumPy `.npy` (format 1.0, `<f8`, C order),
+/// all or nothing (a failed write leaves an existing file as it was).
 pub fn write_npy(path: &Path, rows: usize, columns: usize, values: &[f64]) -> Result<()> {
     assert_eq!(values.len(), rows * columns, "write_npy: rows × columns values");
     let mut header =
@@ -101,16 +124,13 @@ pub fn write_npy(path: &Path, rows: usize, columns: usize, values: &[f64]) -> Re
     for v in values {
         bytes.extend_from_slice(&v.to_le_bytes());
     }
-    let mut file =
-        fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    file.write_all(&bytes).with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    checks::write_file(path, &bytes)
 }
 
 /// Reads back a matrix written by [`write_npy`]: `(rows, columns, values)`.
 #[cfg(test)]
 fn read_npy(path: &Path) -> Result<(usize, usize, Vec<f64>)> {
-    let bytes = fs::read(path)?;
+    let bytes = std::fs::read(path)?;
     anyhow::ensure!(bytes.starts_with(b"\x93NUMPY\x01\x00"), "not an .npy 1.0 file");
     let length = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
     let header = std::str::from_utf8(&bytes[10..10 + length])?;
@@ -130,6 +150,7 @@ fn read_npy(path: &Path) -> Result<(usize, usize, Vec<f64>)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::fs;
 
     #[test]
     fn npy_round_trips_with_an_aligned_header() {

@@ -8,6 +8,7 @@ use limp_apps::output::{Panel, preview, save_png, write_shape};
 use limp_render::distortion_colors;
 
 use super::apps_common::{RunArgs, open, preview_options, shape, written};
+use super::checks;
 
 /// Arguments of `limp interpolate`.
 #[derive(Debug, clap::Args)]
@@ -31,6 +32,8 @@ pub struct Args {
 
 /// Runs `limp interpolate`.
 pub fn run(args: Args) -> Result<()> {
+    checks::at_least("--steps", args.steps, 2)?;
+    checks::positive("--max-distortion", args.max_distortion)?;
     let mut model = open(&args.run)?;
     let (a, b) = (shape(&model, &args.a)?, shape(&model, &args.b)?);
     let options =

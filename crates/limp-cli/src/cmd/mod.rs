@@ -1,6 +1,7 @@
 //! The subcommands of `limp`, one module each.
 
 pub mod apps_common;
+pub mod checks;
 pub mod complete;
 pub mod decimate;
 pub mod decode;

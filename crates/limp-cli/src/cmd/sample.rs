@@ -8,6 +8,7 @@ use limp_apps::output::{Panel, aligned_for_viewing, preview, save_png, write_sha
 use limp_apps::sample::{CodeStatistics, sample_codes};
 
 use super::apps_common::{RunArgs, dataset_codes, open, preview_options, template, written};
+use super::checks;
 
 /// Arguments of `limp sample`.
 #[derive(Debug, clap::Args)]
@@ -27,6 +28,8 @@ pub struct Args {
 
 /// Runs `limp sample`.
 pub fn run(args: Args) -> Result<()> {
+    checks::at_least("--count", args.count, 1)?;
+    checks::non_negative("--sigma", args.sigma)?;
     let mut model = open(&args.run)?;
     let training: Vec<Vec<f32>> = dataset_codes(&mut model)?.into_iter().map(|(_, c)| c).collect();
     let statistics = CodeStatistics::from_codes(&training)?;

@@ -95,7 +95,9 @@ pub fn run(args: Args) -> Result<()> {
     let outcome = trainer.run(args.iterations, &stop, &mut progress);
     progress.bar.finish_and_clear();
     let outcome = outcome?;
-    let logs = trainer::read_metrics(&trainer.paths().metrics())?;
+    // A run of zero steps (`--iterations 0` on a new run) has no log yet.
+    let metrics = trainer.paths().metrics();
+    let logs = if metrics.exists() { trainer::read_metrics(&metrics)? } else { Vec::new() };
     let summary = summarize(&logs);
     print!("{}", summary.table);
     std::fs::write(args.out.join("summary.json"), serde_json::to_string_pretty(&summary.json)?)

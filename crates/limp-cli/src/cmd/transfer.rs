@@ -2,12 +2,13 @@
 //! style and a style interpolation at B's pose (LIMP Fig. 7), and optionally a bilinear grid of
 //! decodings between four shapes (Fig. 1).
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use limp_apps::LatentModel;
 use limp_apps::output::{Panel, aligned_for_viewing, preview, save_png, write_shape};
 use limp_apps::transfer::{bilinear_grid, transfer};
 
 use super::apps_common::{RunArgs, open, preview_options, shape, written};
+use super::checks;
 
 /// Arguments of `limp transfer`.
 #[derive(Debug, clap::Args)]
@@ -33,6 +34,10 @@ pub struct Args {
 
 /// Runs `limp transfer`.
 pub fn run(args: Args) -> Result<()> {
+    checks::at_least("--steps", args.steps, 2)?;
+    if args.grid.is_some() {
+        checks::at_least("--grid-size", args.grid_size, 2)?;
+    }
     let mut model = open(&args.run)?;
     let (a, b) = (shape(&model, &args.style)?, shape(&model, &args.pose)?);
     let mut result = transfer(&mut model, &a.positions, &b.positions, args.steps)?;
@@ -73,9 +78,6 @@ pub fn run(args: Args) -> Result<()> {
     println!("wrote {}", path.display());
 
     if let Some(corners) = &args.grid {
-        if args.grid_size < 2 {
-            bail!("--grid-size must be at least 2");
-        }
         let shapes = corners.iter().map(|s| shape(&model, s)).collect::<Result<Vec<_>>>()?;
         let positions: Vec<&[[f64; 3]]> = shapes.iter().map(|s| s.positions.as_slice()).collect();
         let codes = LatentModel::encode(&mut model, &positions)?;

@@ -14,8 +14,10 @@
 //!
 //! Writers print coordinates with Rust's shortest round-trip representation, so ASCII files
 //! read back bitwise equal; they refuse meshes with out-of-range indices or non-finite
-//! coordinates, which no reader would accept back.
+//! coordinates, which no reader would accept back. Writers to a path go through
+//! [`write_atomic`]: a failed write leaves an existing file as it was.
 
+mod atomic;
 mod obj;
 mod off;
 mod ply;
@@ -28,6 +30,7 @@ use std::path::Path;
 
 use crate::{MeshError, TriMesh};
 
+pub use atomic::write_atomic;
 pub use ply::PlyEncoding;
 
 /// A mesh with optional per-vertex colors, as read by [`read_ply_with_colors`].
@@ -193,15 +196,17 @@ pub fn write_ply_with_colors(
     write_ply(path, mesh, PlyEncoding::BinaryLittleEndian, Some(colors))
 }
 
+/// Writes a mesh file all or nothing ([`write_atomic`]): a failed write leaves an existing file
+/// as it was.
 fn write_to_file(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<File>) -> Result<(), MeshError>,
 ) -> Result<(), MeshError> {
-    let io_error = |source| MeshError::Io { file: Some(path.to_path_buf()), source };
-    let file = File::create(path).map_err(io_error)?;
-    let mut writer = BufWriter::new(file);
-    write(&mut writer).map_err(|error| error.with_file(path))?;
-    writer.flush().map_err(io_error)
+    atomic::write_atomic_with(
+        path,
+        |writer| write(writer).map_err(|error| error.with_file(path)),
+        |source| MeshError::Io { file: Some(path.to_path_buf()), source },
+    )
 }
 
 /// What every writer checks first: a file we write must be one our readers accept back.
