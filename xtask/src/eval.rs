@@ -101,9 +101,24 @@ pub fn latest_run(base: &Path) -> Result<PathBuf> {
         .with_context(|| format!("no run with a checkpoint under {}", base.display()))
 }
 
-/// The config of one variant: the default (or quick) config with `schedule.priors` set.
+/// The config of one variant: a recipe's config with `schedule.priors` set (its `priors` line
+/// replaced when it has one, else added at the top of `[schedule]`).
 pub fn variant_config(base: &str, priors: &str) -> String {
-    base.replace("[schedule]\n", &format!("[schedule]\npriors = \"{priors}\"\n"))
+    let line = format!("priors = \"{priors}\"");
+    if base.lines().any(|l| l.trim_start().starts_with("priors =")) {
+        let lines: Vec<String> =
+            base.lines()
+                .map(|l| {
+                    if l.trim_start().starts_with("priors =") {
+                        line.clone()
+                    } else {
+                        l.to_string()
+                    }
+                })
+                .collect();
+        return lines.join("\n") + "\n";
+    }
+    base.replace("[schedule]\n", &format!("[schedule]\n{line}\n"))
 }
 
 fn ablation(root: &Path, limp: &Path, args: &EvalArgs) -> Result<()> {
@@ -288,6 +303,11 @@ mod tests {
             assert_eq!(config.replace(&format!("priors = \"{priors}\"\n"), ""), DEFAULT_CONFIG);
         }
         assert!(variant_config(QUICK_CONFIG, "none").contains("priors = \"none\""));
+        // A recipe that names its priors has that line replaced, not a second one added.
+        let faust = variant_config(crate::train::FAUST_CONFIG, "euclidean");
+        assert_eq!(faust.matches("priors =").count(), 1, "{faust}");
+        assert!(faust.contains("priors = \"euclidean\""));
+        assert_eq!(variant_config(crate::train::FAUST_CONFIG, "all"), crate::train::FAUST_CONFIG);
     }
 
     #[test]
