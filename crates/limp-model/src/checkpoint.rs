@@ -154,7 +154,39 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ 
 }
 
 /// Writes `contents` to `path` atomically (temporary file + rename in the same directory).
+///
+/// Refuses (and writes nothing) when a weight, a running statistic or an Adam moment is not
+/// finite: a checkpoint on disk is always one that training can go on from. The metadata holds
+/// a checksum of every tensor (`checksum`), which [`read_checkpoint`] verifies.
 pub fn write_checkpoint(path: &Path, contents: &CheckpointContents) -> Result<(), CheckpointError> {
+    let bytes = serialize(path, contents, true)?;
+    write_bytes(path, &bytes)
+}
+
+/// FNV-1a (64 bits) over every tensor's key and little-endian bytes, in key order.
+fn checksum<'a>(entries: impl Iterator<Item = (&'a str, &'a [u8])>) -> u64 {
+    let mut sorted: Vec<(&str, &[u8])> = entries.collect();
+    sorted.sort_by(|a, b| a.0.cmp(b.0));
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for (key, bytes) in sorted {
+        for &byte in key.as_bytes().iter().chain([0u8].iter()).chain(bytes) {
+            hash ^= u64::from(byte);
+            hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    hash
+}
+
+fn first_non_finite(values: &[f32]) -> Option<(usize, f32)> {
+    values.iter().position(|v| !v.is_finite()).map(|index| (index, values[index]))
+}
+
+/// The checkpoint's bytes; with `check_finite`, a non-finite value is refused.
+fn serialize(
+    path: &Path,
+    contents: &CheckpointContents,
+    check_finite: bool,
+) -> Result<Vec<u8>, CheckpointError> {
     // === Tensors: model, then Adam's moments.
     let mut entries: Vec<(String, Vec<usize>, Vec<u8>)> = Vec::new();
     for tensor in &contents.tensors {
@@ -169,6 +201,25 @@ pub fn write_checkpoint(path: &Path, contents: &CheckpointContents) -> Result<()
         entries.push((format!("adam_first.{name}"), length.clone(), to_bytes(&moments.first)));
         entries.push((format!("adam_second.{name}"), length, to_bytes(&moments.second)));
     }
+    if check_finite {
+        let mut values = contents.tensors.iter().map(|t| (format!("model.{}", t.name), &t.values));
+        let moments = contents.adam.moments.iter().flat_map(|(name, m)| {
+            [(format!("adam_first.{name}"), &m.first), (format!("adam_second.{name}"), &m.second)]
+        });
+        if let Some((name, (index, value))) = values
+            .by_ref()
+            .chain(moments)
+            .find_map(|(name, values)| first_non_finite(values).map(|bad| (name, bad)))
+        {
+            return Err(CheckpointError::NonFinite {
+                path: path.to_path_buf(),
+                name,
+                index,
+                value,
+            });
+        }
+    }
+    let sum = checksum(entries.iter().map(|(name, _, bytes)| (name.as_str(), bytes.as_slice())));
     let views: Vec<(String, TensorView<'_>)> = entries
         .iter()
         .map(|(name, shape, bytes)| {
@@ -188,20 +239,23 @@ pub fn write_checkpoint(path: &Path, contents: &CheckpointContents) -> Result<()
         ("step".to_owned(), contents.step.to_string()),
         ("mode".to_owned(), json(serde_json::to_string(&contents.mode))),
         ("rng".to_owned(), json(serde_json::to_string(&contents.rng))),
+        ("checksum".to_owned(), format!("{sum:016x}")),
     ]
     .into_iter()
     .collect();
-    let bytes = ::safetensors::serialize(views, &Some(metadata))
-        .map_err(|error| format_error(path, format!("serialization failed: {error}")))?;
+    ::safetensors::serialize(views, &Some(metadata))
+        .map_err(|error| format_error(path, format!("serialization failed: {error}")))
+}
 
-    // === Atomic write.
+/// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
+fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
     let file_name = path.file_name().ok_or_else(|| format_error(path, "not a file path"))?;
     let mut temporary_name = file_name.to_os_string();
     temporary_name.push(format!(".tmp-{}", std::process::id()));
     let temporary: PathBuf = path.with_file_name(temporary_name);
     {
         let mut file = std::fs::File::create(&temporary).map_err(io_error(&temporary))?;
-        file.write_all(&bytes).map_err(io_error(&temporary))?;
+        file.write_all(bytes).map_err(io_error(&temporary))?;
         file.sync_all().map_err(io_error(&temporary))?;
     }
     std::fs::rename(&temporary, path).map_err(|source| {
@@ -271,6 +325,19 @@ pub fn read_checkpoint(path: &Path) -> Result<CheckpointContents, CheckpointErro
 
     let file = SafeTensors::deserialize(&bytes)
         .map_err(|error| format_error(path, format!("not a safetensors file: {error:?}")))?;
+    // A checkpoint of this format from before checksums has none; any other is verified.
+    if let Some(stored) = metadata.get("checksum") {
+        let computed =
+            checksum(file.tensors().iter().map(|(key, view)| (key.as_str(), view.data())));
+        if *stored != format!("{computed:016x}") {
+            return Err(format_error(
+                path,
+                format!(
+                    "checksum mismatch (stored {stored}, computed {computed:016x}): the file is corrupt"
+                ),
+            ));
+        }
+    }
     let mut tensors = Vec::new();
     let mut firsts: BTreeMap<String, Vec<f32>> = BTreeMap::new();
     let mut seconds: BTreeMap<String, Vec<f32>> = BTreeMap::new();
@@ -287,6 +354,14 @@ pub fn read_checkpoint(path: &Path) -> Result<CheckpointContents, CheckpointErro
             .chunks_exact(4)
             .map(|chunk| f32::from_le_bytes([chunk[0], chunk[1], chunk[2], chunk[3]]))
             .collect();
+        if let Some((index, value)) = first_non_finite(&values) {
+            return Err(CheckpointError::NonFinite {
+                path: path.to_path_buf(),
+                name: key,
+                index,
+                value,
+            });
+        }
         if let Some(name) = key.strip_prefix("model.") {
             tensors.push(NamedTensor {
                 name: name.to_owned(),
@@ -379,4 +454,67 @@ pub fn collect_gradients<M: TensorCollection<f32, D>, D: Device<f32>>(
         match never {}
     }
     visitor.tensors
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ModelConfig, Preset, ShapeCodec, TrainingOptions, vae::DfdxVae};
+
+    fn saved(name: &str) -> (PathBuf, CheckpointContents) {
+        let dir =
+            std::env::temp_dir().join(format!("limp-model-ckpt-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("checkpoint.safetensors");
+        let model =
+            DfdxVae::new(ModelConfig::preset(Preset::Small, 12), TrainingOptions::default())
+                .unwrap();
+        model.save_checkpoint(&path).unwrap();
+        let contents = read_checkpoint(&path).unwrap();
+        (path, contents)
+    }
+
+    #[test]
+    fn non_finite_weights_are_never_written_nor_loaded() {
+        let (path, mut contents) = saved("nan");
+        let before = std::fs::read(&path).unwrap();
+        contents.tensors[1].values[3] = f32::NAN;
+        let error = write_checkpoint(&path, &contents).unwrap_err();
+        assert!(
+            matches!(&error, CheckpointError::NonFinite { index: 3, name, .. } if *name == format!("model.{}", contents.tensors[1].name)),
+            "{error}"
+        );
+        assert_eq!(std::fs::read(&path).unwrap(), before, "the good checkpoint was replaced");
+        // A file that holds one anyway (written without the check) is refused on load.
+        let bytes = serialize(&path, &contents, false).unwrap();
+        write_bytes(&path, &bytes).unwrap();
+        let error = read_checkpoint(&path).unwrap_err();
+        assert!(matches!(error, CheckpointError::NonFinite { index: 3, .. }), "{error}");
+        assert!(error.to_string().contains(&path.display().to_string()), "{error}");
+        // An infinite Adam moment too.
+        let (path, mut contents) = saved("inf");
+        let moments = contents.adam.moments.values_mut().next();
+        if let Some(moments) = moments {
+            moments.second[0] = f32::INFINITY;
+            assert!(matches!(
+                write_checkpoint(&path, &contents),
+                Err(CheckpointError::NonFinite { .. })
+            ));
+        }
+    }
+
+    #[test]
+    fn a_flipped_bit_fails_the_checksum() {
+        let (path, _) = saved("flip");
+        let mut bytes = std::fs::read(&path).unwrap();
+        // The tensor data lie at the end of the file; flip one bit of the last weight.
+        let last = bytes.len() - 2;
+        bytes[last] ^= 0x04;
+        std::fs::write(&path, &bytes).unwrap();
+        let error = read_checkpoint(&path).unwrap_err().to_string();
+        assert!(error.contains("checksum mismatch"), "{error}");
+        bytes[last] ^= 0x04;
+        std::fs::write(&path, &bytes).unwrap();
+        assert!(read_checkpoint(&path).is_ok());
+    }
 }

@@ -111,6 +111,20 @@ pub enum CheckpointError {
         /// One line per differing field: `field: checkpoint value vs model value`.
         differences: Vec<String>,
     },
+    /// A tensor holds a NaN or an infinity: such weights are never written, nor loaded.
+    #[error(
+        "checkpoint {path}: tensor `{name}` holds a non-finite value ({value}) at index {index}"
+    )]
+    NonFinite {
+        /// The file.
+        path: PathBuf,
+        /// The tensor's key.
+        name: String,
+        /// The first non-finite entry.
+        index: usize,
+        /// Its value.
+        value: f32,
+    },
     /// A tensor is missing or has the wrong shape.
     #[error("checkpoint {path}: tensor `{name}`: {reason}")]
     Tensor {

@@ -142,6 +142,15 @@ impl<D: ModelDevice> DfdxVae<D> {
         &self.adam
     }
 
+    /// The first weight or running statistic that is NaN or infinite (tensor name, index,
+    /// value), if any: after a diverging update, the model can no longer be trained or saved.
+    pub fn first_non_finite_weight(&self) -> Option<(String, usize, f32)> {
+        checkpoint::collect_tensors(&self.network).into_iter().find_map(|tensor| {
+            let index = tensor.values.iter().position(|v| !v.is_finite())?;
+            Some((tensor.name, index, tensor.values[index]))
+        })
+    }
+
     /// Sets Adam's step size for the next updates (a learning-rate schedule calls it before
     /// each step; the moments are kept).
     pub fn set_learning_rate(&mut self, learning_rate: f64) {

@@ -338,6 +338,14 @@ pub struct TrainConfig {
     /// Stop when this many consecutive steps had to skip a term or failed.
     #[serde(default = "default_max_consecutive_skips")]
     pub max_consecutive_skips: usize,
+    /// Stop as diverged when a step's total loss exceeds this many times the median of the
+    /// last 100 steps of its phase (0 = never).
+    #[serde(default = "default_divergence_factor")]
+    pub divergence_factor: f64,
+}
+
+fn default_divergence_factor() -> f64 {
+    1000.0
 }
 
 /// The up axis used when neither the config nor the dataset names one (y, as FAUST).
@@ -472,6 +480,11 @@ impl TrainConfig {
                 "augment.jitter",
                 "must lie in [0, 0.1) (a fraction of the bounding-box diagonal)",
             ));
+        }
+        if !(self.divergence_factor.is_finite()
+            && (self.divergence_factor == 0.0 || self.divergence_factor > 1.0))
+        {
+            return Err(invalid("divergence_factor", "must be 0 (off) or a finite number > 1"));
         }
         if self.checkpoint_every == 0 {
             return Err(invalid("checkpoint_every", "must be at least 1"));

@@ -164,10 +164,29 @@ pub enum TrainError {
         /// The model crate's message.
         message: String,
     },
+    /// The loss ran away from its running median, or the weights became non-finite: the run
+    /// stops without writing them.
+    #[error("training diverged at step {step}: {reason}; {}", match (checkpoint, checkpoint_step) {
+        (Some(path), Some(at)) => format!("the last sound checkpoint is {} (step {at})", path.display()),
+        _ => "no checkpoint was written".to_string(),
+    })]
+    Diverged {
+        /// The step at which it was detected.
+        step: u64,
+        /// What was seen.
+        reason: String,
+        /// The checkpoint on disk, if any (written from finite weights).
+        checkpoint: Option<PathBuf>,
+        /// Its step.
+        checkpoint_step: Option<u64>,
+    },
     /// Too many consecutive steps had to skip a term or failed.
     #[error(
         "stopped at step {step}: {count} consecutive steps skipped a loss term or failed \
-         (last: {last}); the last good checkpoint is in {checkpoint}"
+         (last: {last}); {}", match checkpoint {
+            Some(path) => format!("the last good checkpoint is {}", path.display()),
+            None => "no checkpoint was written".to_string(),
+        }
     )]
     TooManySkips {
         /// The step at which training stopped.
@@ -176,8 +195,8 @@ pub enum TrainError {
         count: usize,
         /// The last reason.
         last: String,
-        /// The checkpoint left intact.
-        checkpoint: PathBuf,
+        /// The checkpoint left intact, if one was written.
+        checkpoint: Option<PathBuf>,
     },
 }
 
@@ -520,6 +539,9 @@ impl Trainer {
         }
         self.model.set_mode(Mode::Train);
         let mut bad_steps = BadSteps { limit: self.config.max_consecutive_skips, consecutive: 0 };
+        let mut watch = DivergenceWatch::new(self.config.divergence_factor);
+        // A resumed run starts from its checkpoint, which loading checked to be finite.
+        let mut checkpoint_step = (start > 0 && self.paths.checkpoint().exists()).then_some(start);
         let mut attempt = 0u64;
         let mut dirty_since_checkpoint = false;
         while self.model.step() < total {
@@ -531,14 +553,24 @@ impl Trainer {
                 ));
                 return Ok(TrainOutcome::Interrupted { steps: self.model.step() });
             }
-            let (log, advanced) = self.step_once(attempt);
+            let (log, advanced, non_finite) = self.step_once(attempt);
+            if !advanced {
+                let weights = self.model.first_non_finite_weight().map(|(name, index, value)| {
+                    format!("the weights are no longer finite ({name}[{index}] = {value})")
+                });
+                if let Some(reason) = weights.or(non_finite) {
+                    observer.step(&log);
+                    return Err(self.diverged(self.model.step(), reason, checkpoint_step));
+                }
+            }
             if let Err((count, last)) = bad_steps.record(log.problem.as_deref()) {
                 observer.step(&log);
+                let written = checkpoint_step.is_some() && self.paths.checkpoint().exists();
                 return Err(TrainError::TooManySkips {
                     step: self.model.step(),
                     count,
                     last,
-                    checkpoint: self.paths.checkpoint(),
+                    checkpoint: written.then(|| self.paths.checkpoint()),
                 });
             }
             observer.step(&log);
@@ -552,18 +584,54 @@ impl Trainer {
             self.append_metrics(&log)?;
             dirty_since_checkpoint = true;
             let step = self.model.step();
+            if let Some(reason) = watch.observe(log.phase, log.total) {
+                return Err(self.diverged(step, reason, checkpoint_step));
+            }
             // Checkpoints are written only after clean steps, so the one on disk is always good.
             if log.problem.is_none()
                 && (step.is_multiple_of(self.config.checkpoint_every as u64) || step == total)
             {
-                self.checkpoint()?;
+                self.sound_checkpoint(step, &mut checkpoint_step)?;
                 dirty_since_checkpoint = false;
             }
         }
         if dirty_since_checkpoint {
-            self.checkpoint()?;
+            self.sound_checkpoint(self.model.step(), &mut checkpoint_step)?;
         }
         Ok(TrainOutcome::Finished { steps: self.model.step() })
+    }
+
+    /// Writes the checkpoint after step `step`, or reports the divergence when the weights are
+    /// no longer finite (the model crate refuses to write them; the file on disk stays).
+    fn sound_checkpoint(
+        &self,
+        step: u64,
+        checkpoint_step: &mut Option<u64>,
+    ) -> Result<(), TrainError> {
+        match self.model.save_checkpoint(&self.paths.checkpoint()) {
+            Ok(()) => {
+                *checkpoint_step = Some(step);
+                Ok(())
+            }
+            Err(limp_model::CheckpointError::NonFinite { name, index, value, .. }) => Err(self
+                .diverged(
+                    step,
+                    format!("the weights are no longer finite ({name}[{index}] = {value})"),
+                    *checkpoint_step,
+                )),
+            Err(e) => Err(TrainError::Model { message: e.to_string() }),
+        }
+    }
+
+    fn diverged(&self, step: u64, reason: String, checkpoint_step: Option<u64>) -> TrainError {
+        let checkpoint = self.paths.checkpoint();
+        let exists = checkpoint_step.is_some() && checkpoint.exists();
+        TrainError::Diverged {
+            step,
+            reason,
+            checkpoint: exists.then_some(checkpoint),
+            checkpoint_step: checkpoint_step.filter(|_| exists),
+        }
     }
 
     /// Writes the checkpoint atomically (the model crate writes a temporary file and renames).
@@ -678,8 +746,9 @@ impl Trainer {
         out
     }
 
-    /// One step; also says whether it advanced (a failed step does not).
-    fn step_once(&mut self, attempt: u64) -> (StepLog, bool) {
+    /// One step; also says whether it advanced (a failed step does not) and, when it failed
+    /// because a loss or a parameter became non-finite, what did.
+    fn step_once(&mut self, attempt: u64) -> (StepLog, bool, Option<String>) {
         let started = Instant::now();
         let step = self.model.step();
         let total = self.schedule.total_steps() as u64;
@@ -753,6 +822,7 @@ impl Trainer {
             problem: None,
         };
         let advanced = report.is_ok();
+        let mut non_finite = None;
         match report {
             Ok(report) => {
                 log.total = report.total;
@@ -783,9 +853,14 @@ impl Trainer {
                     }
                 }
             }
-            Err(e) => log.problem = Some(format!("step failed: {e}")),
+            Err(e) => {
+                if let limp_model::ModelError::Diverged { what, .. } = &e {
+                    non_finite = Some(format!("{what} is not finite"));
+                }
+                log.problem = Some(format!("step failed: {e}"));
+            }
         }
-        (log, advanced)
+        (log, advanced, non_finite)
     }
 
     fn append_metrics(&self, log: &StepLog) -> Result<(), TrainError> {
@@ -841,6 +916,57 @@ impl BadSteps {
                 }
             }
         }
+    }
+}
+
+/// Watches the total loss for a run-away: a value `factor` times above the median of the last
+/// [`DivergenceWatch::WINDOW`] steps of the same phase (phases change the weights, so each
+/// starts its own window), or a non-finite one.
+#[derive(Debug)]
+struct DivergenceWatch {
+    factor: f64,
+    phase: usize,
+    recent: std::collections::VecDeque<f64>,
+}
+
+impl DivergenceWatch {
+    /// Steps in the running window.
+    const WINDOW: usize = 100;
+    /// Steps of a phase before the median is trusted.
+    const WARM_UP: usize = 20;
+
+    fn new(factor: f64) -> Self {
+        Self { factor, phase: usize::MAX, recent: std::collections::VecDeque::new() }
+    }
+
+    /// The reason to stop, if `total` (of a step of `phase`) is a run-away.
+    fn observe(&mut self, phase: usize, total: f64) -> Option<String> {
+        if self.factor <= 0.0 {
+            return None;
+        }
+        if !total.is_finite() {
+            return Some(format!("the loss is {total}"));
+        }
+        if phase != self.phase {
+            self.phase = phase;
+            self.recent.clear();
+        }
+        if self.recent.len() >= Self::WARM_UP {
+            let mut sorted: Vec<f64> = self.recent.iter().copied().collect();
+            sorted.sort_by(f64::total_cmp);
+            let median = sorted[sorted.len() / 2];
+            if median > 0.0 && total > self.factor * median {
+                return Some(format!(
+                    "the loss {total:.4e} is over {} times its running median {median:.4e}",
+                    self.factor
+                ));
+            }
+        }
+        if self.recent.len() == Self::WINDOW {
+            self.recent.pop_front();
+        }
+        self.recent.push_back(total);
+        None
     }
 }
 
@@ -945,6 +1071,27 @@ mod tests {
         assert!(guard.record(Some("c")).is_ok());
         assert!(guard.record(Some("d")).is_ok());
         assert_eq!(guard.record(Some("e")), Err((3, "e".to_string())));
+    }
+
+    #[test]
+    fn a_run_away_loss_is_caught_within_its_phase() {
+        let mut watch = DivergenceWatch::new(1000.0);
+        for step in 0..200 {
+            let total = 1.0 + 0.5 * ((step as f64) * 0.7).sin();
+            assert_eq!(watch.observe(0, total), None, "step {step}");
+        }
+        // A new phase with 100× larger weights is not a divergence: it starts a new window.
+        assert_eq!(watch.observe(1, 100.0), None);
+        for _ in 0..30 {
+            assert_eq!(watch.observe(1, 120.0), None);
+        }
+        assert_eq!(watch.observe(1, 1.1e4), None, "below 1000× the median");
+        let reason = watch.observe(1, 2e5).unwrap();
+        assert!(reason.contains("running median"), "{reason}");
+        assert!(watch.observe(1, f64::NAN).unwrap().contains("NaN"));
+        // Off when the factor is 0.
+        let mut off = DivergenceWatch::new(0.0);
+        assert_eq!(off.observe(0, f64::INFINITY), None);
     }
 
     fn points() -> Vec<[f64; 3]> {

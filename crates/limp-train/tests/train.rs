@@ -224,6 +224,39 @@ fn the_unit_of_length_scales_the_weights_of_absolute_errors_only() {
 }
 
 #[test]
+fn a_diverging_run_stops_and_keeps_only_a_sound_checkpoint() {
+    let data = tiny_family();
+    for (learning_rate, name) in [(1e3, "diverge-fast"), (30.0, "diverge-slow")] {
+        let mut config = tiny_config();
+        config.optimizer.learning_rate = learning_rate;
+        config.checkpoint_every = 2;
+        let dir = run_dir(name);
+        let mut trainer = Trainer::new(config, data.clone(), &dir, false).unwrap();
+        let error = trainer.run(None, &AtomicBool::new(false), &mut Silent).unwrap_err();
+        let message = error.to_string();
+        let limp_train::TrainError::Diverged { checkpoint, checkpoint_step, step, .. } = error
+        else {
+            panic!("lr {learning_rate}: expected a divergence, got {message}");
+        };
+        assert!(message.contains("diverged"), "{message}");
+        match (checkpoint, checkpoint_step) {
+            (Some(path), Some(at)) => {
+                // The checkpoint named is there, loads (hence is finite) and is the one named.
+                let contents = limp_model::checkpoint::read_checkpoint(&path).unwrap();
+                assert_eq!(contents.step, at, "{message}");
+                assert!(at < step && message.contains(&path.display().to_string()));
+            }
+            (None, None) => {
+                assert!(message.contains("no checkpoint was written"), "{message}");
+                assert!(!trainer.paths().checkpoint().exists());
+            }
+            other => panic!("inconsistent checkpoint report {other:?}: {message}"),
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+#[test]
 fn a_stop_request_writes_a_checkpoint() {
     let data = tiny_family();
     let dir = run_dir("stop");
