@@ -112,7 +112,12 @@ pub fn run(args: Args) -> Result<()> {
             println!(
                 "interrupted after {steps} steps; resume with --resume --out {}",
                 args.out.display()
-            )
+            );
+            // The checkpoint is written, but the run did not finish: `limp train && limp eval`
+            // must not go on as if it had (130 = 128 + SIGINT, as shells report it).
+            use std::io::Write;
+            std::io::stdout().flush().context("flushing the summary")?;
+            std::process::exit(130);
         }
     }
     Ok(())

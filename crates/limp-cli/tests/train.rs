@@ -1,0 +1,51 @@
+//! Runs the built `limp train`: Ctrl-C writes a checkpoint and exits with 130, so that
+//! `limp train && limp eval` does not go on as if training had finished.
+
+mod common;
+
+use common::*;
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_writes_a_checkpoint_and_exits_with_130() {
+    let dir = scratch("ctrl-c");
+    let (data, run) = (dir.join("data"), dir.join("run"));
+    limp_ok(&[
+        "prepare",
+        "--procedural",
+        "--styles",
+        "2",
+        "--poses",
+        "2",
+        "--vertices",
+        "800",
+        "--out",
+        text(&data),
+    ]);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_limp"))
+        .args(["train", "--recipe", "procedural", "--data", text(&data), "--out", text(&run)])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the loop runs, then send SIGINT as a terminal's Ctrl-C does.
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    while !line.starts_with("training steps") {
+        line.clear();
+        assert!(stderr.read_line(&mut line).unwrap() > 0, "limp train ended before training");
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    // SAFETY: `kill` on the PID of a child we spawned and have not waited for.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let rest: Vec<String> = stderr.lines().map_while(Result::ok).collect();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{}", rest.join("\n"));
+    assert!(run.join("checkpoint.safetensors").is_file(), "{}", rest.join("\n"));
+    // The run goes on from there.
+    let steps = limp_train::trainer::read_metrics(&run.join("metrics.jsonl")).unwrap().len();
+    assert!(steps < 2500, "the run was not interrupted ({steps} steps)");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
