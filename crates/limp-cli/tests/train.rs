@@ -49,3 +49,46 @@ fn ctrl_c_writes_a_checkpoint_and_exits_with_130() {
     assert!(steps < 2500, "the run was not interrupted ({steps} steps)");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A weighted term that can never run (no isometric pair in the training shapes) is reported at
+/// the start, also when stderr is not a terminal; a temporary checkpoint left by a killed
+/// process is removed.
+#[test]
+fn a_term_without_pairs_is_reported_and_stale_temporaries_are_removed() {
+    let dir = scratch("no-pairs");
+    let (data, run) = (dir.join("data"), dir.join("run"));
+    // Two styles of one pose each, all for training: no two shapes share a style.
+    limp_ok(&[
+        "prepare",
+        "--procedural",
+        "--styles",
+        "2",
+        "--poses",
+        "1",
+        "--test-poses",
+        "0",
+        "--vertices",
+        "800",
+        "--out",
+        text(&data),
+    ]);
+    std::fs::create_dir_all(&run).unwrap();
+    let stale = run.join("checkpoint.safetensors.tmp-999999");
+    std::fs::write(&stale, b"half a checkpoint").unwrap();
+    let output = limp_ok(&[
+        "train",
+        "--recipe",
+        "procedural-quick",
+        "--data",
+        text(&data),
+        "--out",
+        text(&run),
+        "--iterations",
+        "2",
+    ]);
+    let printed = stderr(&output);
+    assert!(printed.contains("disent-int is off"), "{printed}");
+    assert!(!stale.exists(), "the stale temporary checkpoint is still there");
+    assert!(run.join("checkpoint.safetensors").is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

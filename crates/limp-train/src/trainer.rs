@@ -431,6 +431,17 @@ impl Trainer {
             model
         };
 
+        // A temporary checkpoint left by a killed process (`checkpoint.safetensors.tmp-PID`)
+        // is never a checkpoint: remove it.
+        if let Ok(entries) = fs::read_dir(dir) {
+            for entry in entries.flatten() {
+                let name = entry.file_name();
+                if name.to_string_lossy().starts_with("checkpoint.safetensors.tmp-") {
+                    let _ = fs::remove_file(entry.path());
+                }
+            }
+        }
+
         if !paths.template().exists() {
             let template =
                 limp_mesh::TriMesh::new(data.shapes[0].positions.clone(), data.faces.clone());

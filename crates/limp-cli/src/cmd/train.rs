@@ -162,7 +162,7 @@ impl TrainObserver for Progress {
         self.bar.set_position(log.step);
         self.bar.set_message(message.clone());
         if let Some(problem) = &log.problem {
-            self.bar.println(format!("step {}: {problem}", log.step));
+            self.message(&format!("step {}: {problem}", log.step));
         }
         if self.bar.is_hidden()
             && (log.step >= self.last_line + (self.total / 10).max(1) || log.step == self.total)
@@ -176,7 +176,12 @@ impl TrainObserver for Progress {
     }
 
     fn message(&mut self, text: &str) {
-        self.bar.println(text);
+        // A hidden bar (no terminal: CI, a log file) prints nothing of its own.
+        if self.bar.is_hidden() {
+            eprintln!("{text}");
+        } else {
+            self.bar.println(text);
+        }
     }
 }
 
