@@ -7,23 +7,32 @@ use common::*;
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 
-#[cfg(unix)]
-#[test]
-fn ctrl_c_writes_a_checkpoint_and_exits_with_130() {
-    let dir = scratch("ctrl-c");
-    let (data, run) = (dir.join("data"), dir.join("run"));
+/// Writes a small procedural dataset of 2 styles × `poses` poses (`test_poses` of each held
+/// out) to `out`.
+fn procedural(out: &std::path::Path, poses: usize, test_poses: usize) {
+    let (poses, test_poses) = (poses.to_string(), test_poses.to_string());
     limp_ok(&[
         "prepare",
         "--procedural",
         "--styles",
         "2",
         "--poses",
-        "2",
+        &poses,
+        "--test-poses",
+        &test_poses,
         "--vertices",
         "800",
         "--out",
-        text(&data),
+        text(out),
     ]);
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_writes_a_checkpoint_and_exits_with_130() {
+    let dir = scratch("ctrl-c");
+    let (data, run) = (dir.join("data"), dir.join("run"));
+    procedural(&data, 2, 1);
     let mut child = Command::new(env!("CARGO_BIN_EXE_limp"))
         .args(["train", "--recipe", "procedural", "--data", text(&data), "--out", text(&run)])
         .stdout(Stdio::piped())
@@ -58,20 +67,7 @@ fn a_term_without_pairs_is_reported_and_stale_temporaries_are_removed() {
     let dir = scratch("no-pairs");
     let (data, run) = (dir.join("data"), dir.join("run"));
     // Two styles of one pose each, all for training: no two shapes share a style.
-    limp_ok(&[
-        "prepare",
-        "--procedural",
-        "--styles",
-        "2",
-        "--poses",
-        "1",
-        "--test-poses",
-        "0",
-        "--vertices",
-        "800",
-        "--out",
-        text(&data),
-    ]);
+    procedural(&data, 1, 0);
     std::fs::create_dir_all(&run).unwrap();
     let stale = run.join("checkpoint.safetensors.tmp-999999");
     std::fs::write(&stale, b"half a checkpoint").unwrap();
