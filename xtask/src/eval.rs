@@ -6,6 +6,7 @@
 use crate::prepare::prepare_procedural;
 use crate::train::{
     DEFAULT_DATASET, FAUST_CONFIG, build_limp, dataset_recipe, recipe_text, run, target_dir,
+    with_setting,
 };
 use anyhow::{Context, Result, bail};
 use serde_json::Value;
@@ -104,21 +105,9 @@ pub fn latest_run(base: &Path) -> Result<PathBuf> {
 /// The config of one variant: a recipe's config with `schedule.priors` set (its `priors` line
 /// replaced when it has one, else added at the top of `[schedule]`).
 pub fn variant_config(base: &str, priors: &str) -> String {
-    let line = format!("priors = \"{priors}\"");
-    if base.lines().any(|l| l.trim_start().starts_with("priors =")) {
-        let lines: Vec<String> =
-            base.lines()
-                .map(|l| {
-                    if l.trim_start().starts_with("priors =") {
-                        line.clone()
-                    } else {
-                        l.to_string()
-                    }
-                })
-                .collect();
-        return lines.join("\n") + "\n";
-    }
-    base.replace("[schedule]\n", &format!("[schedule]\n{line}\n"))
+    with_setting(base, "priors", priors).unwrap_or_else(|| {
+        base.replace("[schedule]\n", &format!("[schedule]\npriors = \"{priors}\"\n"))
+    })
 }
 
 fn ablation(root: &Path, limp: &Path, args: &EvalArgs) -> Result<()> {

@@ -53,19 +53,23 @@ pub fn dataset_recipe(dataset: &Path, quick: bool) -> Result<&'static str> {
     })
 }
 
-/// `text` with its `[model] preset` line set to `preset`.
+/// `text` with every `KEY = …` line of `key` set to `KEY = "value"`; `None` when it has none.
+pub fn with_setting(text: &str, key: &str, value: &str) -> Option<String> {
+    let is_setting = |line: &str| line.trim_start().starts_with(&format!("{key} ="));
+    text.lines().any(is_setting).then(|| {
+        let lines: Vec<String> =
+            text.lines()
+                .map(|line| {
+                    if is_setting(line) { format!("{key} = \"{value}\"") } else { line.to_string() }
+                })
+                .collect();
+        lines.join("\n") + "\n"
+    })
+}
+
+/// `text` with its `[model] preset` line set to `preset` (unchanged when it names none).
 pub fn with_preset(text: &str, preset: &str) -> String {
-    text.lines()
-        .map(|line| {
-            if line.trim_start().starts_with("preset =") {
-                format!("preset = \"{preset}\"")
-            } else {
-                line.to_string()
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
-        + "\n"
+    with_setting(text, "preset", preset).unwrap_or_else(|| text.to_string())
 }
 
 /// Options of `cargo xtask train`.

@@ -8,6 +8,7 @@
 //! `TensorCollection` path (e.g. `encoder.points.layer0.weight`). Empty slots are not stored.
 
 use std::collections::{BTreeMap, HashMap};
+use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -202,12 +203,11 @@ fn serialize(
         entries.push((format!("adam_second.{name}"), length, to_bytes(&moments.second)));
     }
     if check_finite {
-        let mut values = contents.tensors.iter().map(|t| (format!("model.{}", t.name), &t.values));
+        let model = contents.tensors.iter().map(|t| (format!("model.{}", t.name), &t.values));
         let moments = contents.adam.moments.iter().flat_map(|(name, m)| {
             [(format!("adam_first.{name}"), &m.first), (format!("adam_second.{name}"), &m.second)]
         });
-        if let Some((name, (index, value))) = values
-            .by_ref()
+        if let Some((name, (index, value))) = model
             .chain(moments)
             .find_map(|(name, values)| first_non_finite(values).map(|bad| (name, bad)))
         {
@@ -247,11 +247,34 @@ fn serialize(
         .map_err(|error| format_error(path, format!("serialization failed: {error}")))
 }
 
+/// The prefix of the temporary files that [`write_checkpoint`] writes beside `path`
+/// (`NAME.tmp-PID`).
+fn temporary_prefix(path: &Path) -> Option<std::ffi::OsString> {
+    let mut prefix = path.file_name()?.to_os_string();
+    prefix.push(".tmp-");
+    Some(prefix)
+}
+
+/// Removes the temporary files that [`write_checkpoint`] left beside `path` when its process
+/// was killed mid-write (best effort: a file that cannot be removed is left).
+pub fn remove_stale_temporaries(path: &Path) {
+    let (Some(prefix), Some(folder)) = (temporary_prefix(path), path.parent()) else {
+        return;
+    };
+    let folder = if folder.as_os_str().is_empty() { Path::new(".") } else { folder };
+    let prefix = prefix.to_string_lossy().into_owned();
+    for entry in fs::read_dir(folder).into_iter().flatten().flatten() {
+        if entry.file_name().to_string_lossy().starts_with(&prefix) {
+            let _ = fs::remove_file(entry.path());
+        }
+    }
+}
+
 /// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
 fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
-    let file_name = path.file_name().ok_or_else(|| format_error(path, "not a file path"))?;
-    let mut temporary_name = file_name.to_os_string();
-    temporary_name.push(format!(".tmp-{}", std::process::id()));
+    let mut temporary_name =
+        temporary_prefix(path).ok_or_else(|| format_error(path, "not a file path"))?;
+    temporary_name.push(std::process::id().to_string());
     let temporary: PathBuf = path.with_file_name(temporary_name);
     {
         let mut file = std::fs::File::create(&temporary).map_err(io_error(&temporary))?;
@@ -325,10 +348,10 @@ pub fn read_checkpoint(path: &Path) -> Result<CheckpointContents, CheckpointErro
 
     let file = SafeTensors::deserialize(&bytes)
         .map_err(|error| format_error(path, format!("not a safetensors file: {error:?}")))?;
+    let views = file.tensors();
     // A checkpoint of this format from before checksums has none; any other is verified.
     if let Some(stored) = metadata.get("checksum") {
-        let computed =
-            checksum(file.tensors().iter().map(|(key, view)| (key.as_str(), view.data())));
+        let computed = checksum(views.iter().map(|(key, view)| (key.as_str(), view.data())));
         if *stored != format!("{computed:016x}") {
             return Err(format_error(
                 path,
@@ -341,7 +364,7 @@ pub fn read_checkpoint(path: &Path) -> Result<CheckpointContents, CheckpointErro
     let mut tensors = Vec::new();
     let mut firsts: BTreeMap<String, Vec<f32>> = BTreeMap::new();
     let mut seconds: BTreeMap<String, Vec<f32>> = BTreeMap::new();
-    for (key, view) in file.tensors() {
+    for (key, view) in views {
         if view.dtype() != SafeDtype::F32 {
             return Err(CheckpointError::Tensor {
                 path: path.to_path_buf(),

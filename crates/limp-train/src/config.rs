@@ -152,6 +152,16 @@ impl ErrorFormName {
             Self::Squared => limp_losses::ErrorForm::AbsoluteSquaredDistances,
         }
     }
+
+    /// The power of length the form's error carries: 0 (relative), 2 (absolute), 4 (squared
+    /// distances).
+    pub fn length_power(self) -> i32 {
+        match self {
+            Self::Relative => 0,
+            Self::Absolute => 2,
+            Self::Squared => 4,
+        }
+    }
 }
 
 /// The error forms of the terms.
@@ -182,18 +192,6 @@ pub enum LengthUnit {
     /// The mean geodesic distance between two points of a training shape (mean over the
     /// training shapes of their targets' off-diagonal means).
     MeanDistance,
-}
-
-impl ErrorFormName {
-    /// The power of length the form's error carries: 0 (relative), 2 (absolute), 4 (squared
-    /// distances).
-    pub fn length_power(self) -> i32 {
-        match self {
-            Self::Relative => 0,
-            Self::Absolute => 2,
-            Self::Squared => 4,
-        }
-    }
 }
 
 impl Default for LossSection {

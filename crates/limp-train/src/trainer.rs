@@ -345,8 +345,10 @@ pub struct Trainer {
     evaluator: LossEvaluator,
     has_isometric_pairs: bool,
     has_non_isometric_pairs: bool,
-    /// Bounding-box diagonal of the first training shape: the unit of `augment.jitter`.
-    diagonal: f64,
+    /// The encoder-input augmentation: the config's rotation range about the resolved up
+    /// axis, and its jitter in data units (`augment.jitter` × the first training shape's
+    /// bounding-box diagonal).
+    augment: Augment,
     /// What the weights of the reconstruction, the Euclidean and the geodesic terms are
     /// multiplied by to measure their absolute errors in `loss.unit` (1 in data units).
     unit_factors: UnitFactors,
@@ -431,16 +433,8 @@ impl Trainer {
             model
         };
 
-        // A temporary checkpoint left by a killed process (`checkpoint.safetensors.tmp-PID`)
-        // is never a checkpoint: remove it.
-        if let Ok(entries) = fs::read_dir(dir) {
-            for entry in entries.flatten() {
-                let name = entry.file_name();
-                if name.to_string_lossy().starts_with("checkpoint.safetensors.tmp-") {
-                    let _ = fs::remove_file(entry.path());
-                }
-            }
-        }
+        // A temporary checkpoint left by a killed process is never a checkpoint.
+        limp_model::checkpoint::remove_stale_temporaries(&paths.checkpoint());
 
         if !paths.template().exists() {
             let template =
@@ -476,7 +470,11 @@ impl Trainer {
         let has_isometric_pairs = probe.sample(PairKind::Isometric).is_ok();
         let has_non_isometric_pairs = probe.sample(PairKind::NonIsometric).is_ok();
         let schedule = config.schedule.schedule();
-        let diagonal = bounding_box_diagonal(&data.shapes[0].positions);
+        let augment = Augment {
+            up_axis: config.resolved_up_axis(data.up_axis),
+            max_angle: config.augment.rotation_degrees.to_radians(),
+            jitter: config.augment.jitter * bounding_box_diagonal(&data.shapes[0].positions),
+        };
         let unit = match config.loss.unit {
             LengthUnit::Data => 1.0,
             LengthUnit::MeanDistance => data.mean_geodesic_distance(),
@@ -501,7 +499,7 @@ impl Trainer {
             evaluator,
             has_isometric_pairs,
             has_non_isometric_pairs,
-            diagonal,
+            augment,
             unit_factors,
         })
     }
@@ -741,18 +739,12 @@ impl Trainer {
         StepBatch { shapes, plan: LatentPlan { decoded, kl_weight: weights.kl }, requests }
     }
 
-    /// The encoder input of a batch, each shape augmented by [`augment_shape`] with the
-    /// config's rotation range and jitter (a fraction of the template's bounding-box diagonal).
+    /// The encoder input of a batch, each shape augmented by [`augment_shape`].
     fn encoder_input(&self, batch: &StepBatch, seed: u64) -> Vec<[f32; 3]> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let augment = Augment {
-            up_axis: self.config.resolved_up_axis(self.data.up_axis),
-            max_angle: self.config.augment.rotation_degrees.to_radians(),
-            jitter: self.config.augment.jitter * self.diagonal,
-        };
         let mut out = Vec::with_capacity(batch.shapes.len() * self.data.num_vertices());
         for &shape in &batch.shapes {
-            augment_shape(&self.data.shapes[shape].positions, &augment, &mut rng, &mut out);
+            augment_shape(&self.data.shapes[shape].positions, &self.augment, &mut rng, &mut out);
         }
         out
     }
@@ -1042,17 +1034,11 @@ fn pair_sampler(data: &TrainingSet, seed: u64) -> PairSampler {
     )
 }
 
-/// Writes `bytes` to `path` through a temporary file and a rename, so readers never see a
-/// partial file.
+/// Writes `bytes` to `path` all or nothing ([`limp_mesh::write_atomic`]: a temporary file
+/// beside it, synced, renamed over it, removed when anything fails).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
-    let tmp = path.with_extension("tmp");
-    let io = |source| TrainError::Io { path: path.to_path_buf(), source };
-    {
-        let mut file = fs::File::create(&tmp).map_err(io)?;
-        file.write_all(bytes).map_err(io)?;
-        file.sync_all().map_err(io)?;
-    }
-    fs::rename(&tmp, path).map_err(io)
+    limp_mesh::write_atomic(path, |file| file.write_all(bytes))
+        .map_err(|source| TrainError::Io { path: path.to_path_buf(), source })
 }
 
 /// Reads every line of a `metrics.jsonl`.
