@@ -28,6 +28,7 @@ commands:
            --ablation [--quick] [--data DIR] [--out DIR]: train and evaluate the plain VAE,
                                       + Euclidean and + geodesic variants; write the table
   tidy     check the architecture invariants of ARCHITECTURE.md
+           [--write-graph: first rewrite its dependency table from the manifests]
   bench    run every criterion bench in release and print one table of medians
            [--quick] [--filter SUBSTRING] [-p PACKAGE]
 ";
@@ -36,6 +37,9 @@ fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("tidy") => {
+            if args.get(1).map(String::as_str) == Some("--write-graph") {
+                tidy::write_graph(&project_root())?;
+            }
             let problems = tidy::check(&project_root())?;
             if problems.is_empty() {
                 println!("tidy: all architecture invariants hold");

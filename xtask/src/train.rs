@@ -8,8 +8,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The default dataset, under the target directory: the procedural family (4 styles × 5 poses,
-/// ~1 000 vertices).
-pub const DEFAULT_DATASET: &str = "limp/data/procedural";
+/// ~1 000 vertices). The folder names the generator version (`limp_data::GENERATOR_VERSION`),
+/// so that a dataset written by an older generator is not reused.
+pub const DEFAULT_DATASET: &str = "limp/data/procedural-v2";
 
 /// The main job's config: the `procedural` recipe of limp-train — the `small` preset on the
 /// released schedule at 5 % of its length (2 500 steps), geodesic terms on 64 sampled source

@@ -27,7 +27,7 @@
 //!    accepted step lowers the energy;
 //! 3. the result is the lowest-energy restart.
 
-use limp_train::align::{Reflections, RigidMotion, align};
+use limp_data::align::{Reflections, RigidMotion, align};
 
 use crate::error::{AppError, check_points};
 use crate::model::{ShapeModel, check_code};

@@ -11,7 +11,7 @@
 //! interpolation error of DESIGN.md §8. Geodesics: heat method, robust, `t = h²`, symmetrized
 //! ([`measurement_options`](crate::geodesics::measurement_options)).
 
-use limp_train::align::{Reflections, align};
+use limp_data::align::{Reflections, align};
 
 use crate::error::AppError;
 use crate::geodesics::{GeodesicMeter, vertex_distortion};

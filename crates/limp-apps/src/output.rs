@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
+use limp_data::align::{Reflections, RigidMotion, align};
 use limp_mesh::TriMesh;
 use limp_render::{Frame, Image, RenderOptions, View, grid, render_mesh};
-use limp_train::align::{Reflections, RigidMotion, align};
 
 use crate::error::AppError;
 

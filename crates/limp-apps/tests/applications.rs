@@ -13,7 +13,7 @@ use limp_apps::sample::{CodeStatistics, sample_codes};
 use limp_apps::shapes::{load_shape, training_codes};
 use limp_apps::transfer::transfer;
 use limp_apps::{ShapeModel, nearest::asymmetric_chamfer};
-use limp_train::align::{Reflections, RigidMotion, aligned_mean_distance, mean_point_distance};
+use limp_data::align::{Reflections, RigidMotion, aligned_mean_distance, mean_point_distance};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

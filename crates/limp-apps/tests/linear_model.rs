@@ -6,7 +6,7 @@
 use limp_apps::complete::{CompletionOptions, complete};
 use limp_apps::interpolate::{InterpolationOptions, interpolate};
 use limp_apps::transfer::transfer;
-use limp_train::align::{Reflections, RigidMotion, aligned_mean_distance, mean_point_distance};
+use limp_data::align::{Reflections, RigidMotion, aligned_mean_distance, mean_point_distance};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -158,6 +158,22 @@ fn faust_layout_decimates_jointly_keeps_labels_and_fills_the_training_cache() {
     assert!(out.lines().any(|l| l.starts_with(slivers) && l.ends_with(" remain")), "{out}");
     assert!(summary_line(&out, "sliver faces").split_whitespace().count() == 4, "{out}");
 
+    // The pose and style change of the output, printed and recorded in prepare.json: 4
+    // subjects with 3 poses each (12 pairs of one style), poses shared by 2–4 subjects (10 pairs).
+    assert!(out.contains("12 pairs of one style in two poses"), "{out}");
+    assert!(out.contains("10 pairs of one pose in two styles"), "{out}");
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(data.join("prepare.json")).unwrap()).unwrap();
+    let dataset = limp_data::Dataset::load(&data, &limp_data::LoadOptions::default()).unwrap();
+    let expected = dataset.variation();
+    let recorded = &record["variation"]["pose"];
+    assert_eq!(recorded["pairs"], 12);
+    // The record is measured before writing; the files may round the positions to f32.
+    let (recorded_mean, expected_mean) =
+        (recorded["mean_percent"].as_f64().unwrap(), expected.pose.unwrap().mean_percent);
+    assert!((recorded_mean - expected_mean).abs() < 1e-4 * expected_mean, "{recorded_mean}");
+    assert_eq!(record["variation"]["style"]["pairs"], 10);
+
     // Preparing again replaces the previous dataset and reuses its cache.
     let again = limp(&args);
     assert!(again.status.success(), "{}", stderr(&again));
@@ -437,6 +453,13 @@ fn procedural_pose_amplitude_scales_the_articulations() {
     // Amplitude 0: every pose of a style is its rest pose, so the shapes of a style coincide;
     // the default amplitude moves them apart; an amplitude out of range is named.
     let dir = scratch("amplitude");
+    // The pose change `limp prepare` prints: "pose change: mean X % of the diameter …".
+    let printed_pose_change = |output: &std::process::Output| -> f64 {
+        let text = String::from_utf8_lossy(&output.stdout).into_owned();
+        let line = text.lines().find(|l| l.starts_with("pose change: mean ")).expect("printed");
+        line["pose change: mean ".len()..].split(' ').next().unwrap().parse().unwrap()
+    };
+    let changes = std::cell::RefCell::new(Vec::new());
     let shapes = |amplitude: &str| -> Vec<TriMesh> {
         let out = dir.join(format!("amplitude-{amplitude}"));
         let output = limp(&[
@@ -452,6 +475,7 @@ fn procedural_pose_amplitude_scales_the_articulations() {
             text(&out),
         ]);
         assert!(output.status.success(), "{}", stderr(&output));
+        changes.borrow_mut().push(printed_pose_change(&output));
         (0..3).map(|p| read_mesh(out.join(format!("style000_pose{p:03}.ply"))).unwrap()).collect()
     };
     let largest_gap = |meshes: &[TriMesh]| {
@@ -471,6 +495,10 @@ fn procedural_pose_amplitude_scales_the_articulations() {
         limp(&["prepare", "--procedural", "--up-axis", "1", "--out", text(&dir.join("axis"))]);
     assert!(!axis.status.success() && stderr(&axis).contains("--up-axis"), "{}", stderr(&axis));
     assert!(largest_gap(&shapes("1")) > 0.05, "amplitude 1 articulates");
+    // Printed: no change at amplitude 0, FAUST's order (≈ 9 %) at the default.
+    let changes = changes.into_inner();
+    assert_eq!(changes[0], 0.0, "{changes:?}");
+    assert!((5.0..15.0).contains(&changes[1]), "{changes:?}");
     let refused = limp(&[
         "prepare",
         "--procedural",

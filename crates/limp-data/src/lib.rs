@@ -19,9 +19,11 @@
 //! - [`PairSampler`]: random, isometric (same style, different pose) and non-isometric
 //!   (different style) pairs; ChaCha8, serializable with serde for exact resumption.
 //! - [`ProceduralFamily`]: a quadruped template (≈ 2 000 vertices by default, closed genus-0,
-//!   angles 21°–117°) with 13 skinned bones; [`StyleParameters`] change proportions
+//!   angles 30°–110°) with 14 skinned bones; [`StyleParameters`] change proportions
 //!   (non-isometric), [`PoseParameters`] rotate joints (near-isometric).
 //!   [`write_procedural_dataset`] writes an `S × P` dataset directory from [`ProceduralOptions`].
+//! - [`align`]: rigid alignment of point sets in correspondence (orthogonal Procrustes,
+//!   reflections optional), used by the variation measures, the evaluation and the applications.
 //!
 //! # Example
 //!
@@ -80,6 +82,7 @@
 //! - [`PairSampler`] scans its shapes per draw (O(shapes²)); fine for thousands of shapes.
 #![deny(missing_docs)]
 
+pub mod align;
 mod cache;
 pub mod checksum;
 mod dataset;
@@ -90,6 +93,7 @@ mod manifest;
 mod metrics;
 mod procedural;
 mod sampler;
+pub mod variation;
 
 pub use cache::{
     CACHE_FORMAT_VERSION, CacheOutcome, CachePrecision, MatrixValues, MetricComputer,
@@ -105,8 +109,8 @@ pub use metrics::{
     euclidean_distances,
 };
 pub use procedural::{
-    BONE_NAMES, NUM_BONES, NoDecimation, PoseParameters, ProceduralFamily, ProceduralOptions,
-    ProceduralRecord, QuadricDecimation, StyleParameters, TemplateDecimator, TemplateOptions,
-    TemplateStats, mean_relative_change, write_procedural_dataset,
+    BONE_NAMES, GENERATOR_VERSION, NUM_BONES, NoDecimation, PoseParameters, ProceduralFamily,
+    ProceduralOptions, ProceduralRecord, QuadricDecimation, StyleParameters, TemplateDecimator,
+    TemplateOptions, TemplateStats, mean_relative_change, write_procedural_dataset,
 };
 pub use sampler::{PairKind, PairSampler};

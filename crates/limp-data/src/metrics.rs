@@ -4,7 +4,7 @@
 //! percent on irregular triangulations.
 
 use crate::cache::MetricComputer;
-use limp_mesh::TriMesh;
+use limp_mesh::{TriMesh, VertexNeighbors};
 use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -127,29 +127,12 @@ pub fn edge_graph_distances(
     sources: &[u32],
 ) -> Vec<f64> {
     let n = positions.len();
-    let adjacency = vertex_adjacency(n, faces);
+    let adjacency = VertexNeighbors::from_faces(n, faces);
     let mut values = vec![f64::INFINITY; sources.len() * n];
     values.par_chunks_mut(n.max(1)).zip(sources).for_each(|(row, &source)| {
         dijkstra(positions, &adjacency, source as usize, row);
     });
     values
-}
-
-/// Neighbours of each vertex (each undirected edge once per endpoint).
-fn vertex_adjacency(num_vertices: usize, faces: &[[u32; 3]]) -> Vec<Vec<u32>> {
-    let mut adjacency = vec![Vec::new(); num_vertices];
-    for face in faces {
-        for corner in 0..3 {
-            let (a, b) = (face[corner], face[(corner + 1) % 3]);
-            adjacency[a as usize].push(b);
-            adjacency[b as usize].push(a);
-        }
-    }
-    for neighbours in &mut adjacency {
-        neighbours.sort_unstable();
-        neighbours.dedup();
-    }
-    adjacency
 }
 
 #[derive(PartialEq)]
@@ -173,7 +156,7 @@ impl PartialOrd for Candidate {
     }
 }
 
-fn dijkstra(positions: &[[f64; 3]], adjacency: &[Vec<u32>], source: usize, out: &mut [f64]) {
+fn dijkstra(positions: &[[f64; 3]], adjacency: &VertexNeighbors, source: usize, out: &mut [f64]) {
     out.fill(f64::INFINITY);
     out[source] = 0.0;
     let mut heap = BinaryHeap::new();
@@ -182,7 +165,7 @@ fn dijkstra(positions: &[[f64; 3]], adjacency: &[Vec<u32>], source: usize, out: 
         if settled > out[vertex] {
             continue;
         }
-        for &neighbour in &adjacency[vertex] {
+        for &neighbour in adjacency.of(vertex) {
             let neighbour = neighbour as usize;
             let candidate = settled + self::distance(positions[vertex], positions[neighbour]);
             if candidate < out[neighbour] {

@@ -2,10 +2,12 @@
 //! determinism, and the isometry claims (pose changes geodesics little, style changes them a lot).
 
 use heat_geodesics::{HeatOptions, Sources, geodesic_distances};
+use limp_data::variation::variation;
 use limp_data::{
     PoseParameters, ProceduralFamily, ProceduralOptions, StyleParameters, TemplateOptions,
     edge_graph_distances, mean_relative_change,
 };
+use limp_decimate::metrics::sliver_faces;
 use limp_mesh::TriMesh;
 use proptest::prelude::*;
 use std::collections::HashSet;
@@ -97,17 +99,21 @@ fn skinning_weights_are_a_partition_of_unity() {
 
 #[test]
 fn vertices_of_one_bone_move_rigidly_under_pose() {
-    let family = family();
+    // Unsmoothed weights, so that the middle of every bone follows that bone alone.
+    let sharp = TemplateOptions { skinning_smoothing_length: 0.0, ..TemplateOptions::default() };
+    let family = &ProceduralFamily::new(&sharp).unwrap();
     let options = ProceduralOptions::default();
     let style = options.style(3);
     let rest = family.shape(&style, &PoseParameters::rest()).unwrap();
     let posed = family.shape(&style, &options.pose(5)).unwrap();
     // Vertices skinned by one bone only: their pairwise distances are kept exactly.
+    let mut bones_with_rigid_vertices = 0;
     for bone in 0..limp_data::NUM_BONES as u32 {
         let rigid: Vec<usize> = (0..rest.num_vertices())
             .filter(|&v| family.skinning_weights(v) == [(bone, 1.0)])
             .take(40)
             .collect();
+        bones_with_rigid_vertices += usize::from(rigid.len() >= 10);
         for &a in &rigid {
             for &b in &rigid {
                 let before = distance(rest.positions[a], rest.positions[b]);
@@ -116,6 +122,7 @@ fn vertices_of_one_bone_move_rigidly_under_pose() {
             }
         }
     }
+    assert!(bones_with_rigid_vertices >= 6, "{bones_with_rigid_vertices} bones");
 }
 
 #[test]
@@ -176,12 +183,48 @@ fn isometry_changes() -> [(f64, f64); 2] {
 #[test]
 fn pose_is_near_isometric_and_style_is_not() {
     let [(heat_pose, heat_style), (graph_pose, graph_style)] = isometry_changes();
-    // Targets of the design: same style, two poses < 3 %; two styles, one pose > 10 %.
-    assert!(heat_pose < 0.03, "heat: pose change {heat_pose}");
-    assert!(graph_pose < 0.03, "edge graph: pose change {graph_pose}");
-    assert!(heat_style > 0.10, "heat: style change {heat_style}");
-    assert!(graph_style > 0.08, "edge graph: style change {graph_style}");
-    assert!(heat_style > 3.0 * heat_pose);
+    // Targets of the design, after FAUST (heat method on its 2 500-vertex registrations: a
+    // subject in two poses 4.85 %, two subjects in one pose 6.20 %): poses change geodesics
+    // below 8 %, styles by more than 1.25 times as much.
+    for (name, pose, style) in [("heat", heat_pose, heat_style), ("graph", graph_pose, graph_style)]
+    {
+        assert!(pose < 0.08, "{name}: pose change {pose}");
+        assert!(style > 1.25 * pose, "{name}: style change {style} against pose {pose}");
+    }
+}
+
+#[test]
+fn the_default_dataset_moves_as_much_as_faust_and_keeps_good_triangles() {
+    // What `limp prepare --procedural` writes by default: 4 styles × 5 poses, 1 000 vertices.
+    let options = ProceduralOptions {
+        template: TemplateOptions { target_vertices: 1000, ..TemplateOptions::default() },
+        ..ProceduralOptions::default()
+    };
+    let family = ProceduralFamily::new(&options.template).unwrap();
+    let mut shapes = Vec::new();
+    let (mut styles, mut poses) = (Vec::new(), Vec::new());
+    for s in 0..4 {
+        for p in 0..5 {
+            shapes.push(family.shape(&options.style(s), &options.pose(p)).unwrap());
+            styles.push(s.to_string());
+            poses.push(p.to_string());
+        }
+    }
+    let views: Vec<&[[f64; 3]]> = shapes.iter().map(|m| m.positions()).collect();
+    fn labels(v: &[String]) -> Vec<&str> {
+        v.iter().map(String::as_str).collect()
+    }
+    let measured = variation(&views, &labels(&styles), &labels(&poses));
+    // FAUST's poses move the points by 9.3 % of the diameter; the family before the spine
+    // joint and the wider ranges by 3.3 %.
+    let pose = measured.pose.unwrap().mean_percent;
+    assert!((6.5..12.0).contains(&pose), "pose change {pose} %");
+    let style = measured.style.unwrap().mean_percent;
+    assert!(style > 3.0, "style change {style} % (FAUST: 3.3 %)");
+    for (k, shape) in shapes.iter().enumerate() {
+        let thin = sliver_faces(shape.positions(), shape.faces(), 10.0, 165.0);
+        assert!(thin.is_empty(), "shape {k}: faces {thin:?} have an angle below 10° or above 165°");
+    }
 }
 
 #[test]

@@ -8,9 +8,9 @@ use crate::metrics::{EvalData, LatentModel, interpolated_target, vertex_distorti
 use heat_geodesics::{HeatGeodesicSolver, HeatOptions, Sources};
 use limp_apps::interpolate::lerp_code;
 use limp_apps::transfer::swap_code;
+use limp_data::align::{Reflections, align};
 use limp_render::{Frame, Image, LinePlot, RenderOptions, Series, View};
 use limp_train::StepLog;
-use limp_train::align::{Reflections, align};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

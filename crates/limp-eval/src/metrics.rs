@@ -11,7 +11,7 @@ use crate::EvalError;
 use heat_geodesics::{HeatGeodesicSolver, Sources};
 use limp_apps::interpolate::lerp_code;
 use limp_apps::transfer::swap_code;
-use limp_train::align::{Reflections, align, mean_point_distance};
+use limp_data::align::{Reflections, align, diameter, mean_point_distance};
 use serde::{Deserialize, Serialize};
 
 /// A model that maps shapes to latent codes and back (a trained LIMP run, or a test oracle):
@@ -273,18 +273,6 @@ pub fn interpolated_target(first: &[f32], second: &[f32], alpha: f64) -> Vec<f64
         .zip(second)
         .map(|(&a, &b)| (1.0 - alpha) * f64::from(a) + alpha * f64::from(b))
         .collect()
-}
-
-/// Largest distance between two vertices.
-pub fn diameter(points: &[[f64; 3]]) -> f64 {
-    let mut best = 0.0f64;
-    for (i, p) in points.iter().enumerate() {
-        for q in &points[i + 1..] {
-            let d = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
-            best = best.max(d);
-        }
-    }
-    best.sqrt()
 }
 
 /// Mean point distance after the best rigid motion (reflections allowed: the distance-matrix

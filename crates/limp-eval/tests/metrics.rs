@@ -4,7 +4,8 @@
 
 use heat_geodesics::Sources;
 use limp_apps::AppError;
-use limp_eval::metrics::{self, EvalShape, aligned_distance, diameter};
+use limp_data::align::diameter;
+use limp_eval::metrics::{self, EvalShape, aligned_distance};
 use limp_eval::{EvalData, EvalOptions, EvalSplit, LatentModel, evaluate};
 use limp_model::LatentSplit;
 

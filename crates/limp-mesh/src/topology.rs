@@ -127,6 +127,32 @@ pub struct VertexNeighbors {
 }
 
 impl VertexNeighbors {
+    /// The neighbours of each of `num_vertices` vertices in the faces `faces` (vertices sharing
+    /// an edge), sorted ascending: [`TriMesh::vertex_neighbors`] on plain slices.
+    ///
+    /// # Panics
+    /// If a face names a vertex `≥ num_vertices` (validated meshes never do).
+    pub fn from_faces(num_vertices: usize, faces: &[[u32; 3]]) -> Self {
+        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(6 * faces.len());
+        for &[a, b, c] in faces {
+            for (from, to) in [(a, b), (b, a), (b, c), (c, b), (c, a), (a, c)] {
+                if from != to {
+                    pairs.push((from, to));
+                }
+            }
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        let mut offsets = vec![0usize; num_vertices + 1];
+        for &(from, _) in &pairs {
+            offsets[from as usize + 1] += 1;
+        }
+        for vertex in 0..num_vertices {
+            offsets[vertex + 1] += offsets[vertex];
+        }
+        Self { offsets, neighbors: pairs.into_iter().map(|(_, to)| to).collect() }
+    }
+
     /// The neighbours of vertex `vertex`.
     pub fn of(&self, vertex: usize) -> &[u32] {
         &self.neighbors[self.offsets[vertex]..self.offsets[vertex + 1]]
@@ -316,24 +342,7 @@ impl TriMesh {
     /// The neighbours of each vertex (vertices sharing an edge with it), sorted ascending.
     /// Works for any mesh.
     pub fn vertex_neighbors(&self) -> VertexNeighbors {
-        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(6 * self.faces.len());
-        for &[a, b, c] in &self.faces {
-            for (from, to) in [(a, b), (b, a), (b, c), (c, b), (c, a), (a, c)] {
-                if from != to {
-                    pairs.push((from, to));
-                }
-            }
-        }
-        pairs.sort_unstable();
-        pairs.dedup();
-        let mut offsets = vec![0usize; self.num_vertices() + 1];
-        for &(from, _) in &pairs {
-            offsets[from as usize + 1] += 1;
-        }
-        for vertex in 0..self.num_vertices() {
-            offsets[vertex + 1] += offsets[vertex];
-        }
-        VertexNeighbors { offsets, neighbors: pairs.into_iter().map(|(_, to)| to).collect() }
+        VertexNeighbors::from_faces(self.num_vertices(), &self.faces)
     }
 
     /// The one-ring of each vertex in counter-clockwise order seen from outside (the order

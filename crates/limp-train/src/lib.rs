@@ -5,8 +5,6 @@
 //! - [`config`], [`trainer`], [`data`]: the run's TOML config, the training loop (checkpoints,
 //!   resume, metrics log) and the loading of a dataset split with its geodesic targets.
 //! - [`inference`]: a finished run opened for use ([`TrainedModel`]: encode, decode).
-//! - [`align`]: rigid alignment of point sets (orthogonal Procrustes, reflections optional), used
-//!   by the evaluation metrics.
 //!
 //! ```
 //! use limp_train::schedule::Schedule;
@@ -21,7 +19,6 @@
 //! The evaluation metrics and the applications live in their own crates on top of this one.
 #![deny(missing_docs)]
 
-pub mod align;
 pub mod config;
 pub mod data;
 pub mod inference;

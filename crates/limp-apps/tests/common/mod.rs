@@ -1,5 +1,5 @@
-//! The shared fixture of the integration tests: a tiny procedural dataset (3 styles × 3 poses of
-//! the 800-vertex creature; pose 2 of every style held out) and a LIMP model trained on it for a
+//! The shared fixture of the integration tests: a tiny procedural dataset (3 styles × 3 small
+//! poses of the 800-vertex creature; pose 2 of every style held out) and a LIMP model trained on it for a
 //! few hundred steps, built once per test binary under the target directory.
 #![allow(dead_code)]
 
@@ -48,7 +48,9 @@ pub fn train_config() -> TrainConfig {
         interp_local_euclidean: interp_local,
         disent_int,
         disent_ext,
-        recon_points: 0.0,
+        // The point-wise term keeps the decodings near the data's positions, which the
+        // relative distance error (dominated by near pairs) alone reaches slowly.
+        recon_points: 0.1,
         recon_local: 0.0,
     };
     let phases = vec![
@@ -89,6 +91,9 @@ pub fn fixture() -> &'static Fixture {
             num_poses: 3,
             test_poses: 1,
             template: TemplateOptions { target_vertices: 800, ..Default::default() },
+            // Poses of about 3 % of the diameter (the default's 40 %): a model trained for 550
+            // steps must reconstruct them well enough to test the applications against.
+            pose_amplitude: 0.4,
             ..Default::default()
         };
         limp_data::write_procedural_dataset(&data_dir, &options).expect("the dataset");

@@ -5,7 +5,7 @@ use anyhow::Result;
 use limp_apps::LatentModel;
 use limp_apps::codes::{LatentCodes, NamedCode};
 use limp_apps::output::{Panel, aligned_for_viewing, preview, save_png, write_shape};
-use limp_train::align::{Reflections, aligned_mean_distance};
+use limp_data::align::{Reflections, aligned_mean_distance};
 
 use super::apps_common::{RunArgs, open, preview_options, shape, written};
 

@@ -21,6 +21,7 @@
 //! way included, is refused unless `--force`, which writes into it and removes nothing.
 
 use anyhow::{Context, Result, anyhow, bail, ensure};
+use limp_data::variation::{Variation, variation};
 use limp_data::{
     CacheOutcome, Dataset, DatasetManifest, HeatGeodesicDistances, LoadOptions, MANIFEST_FILE_NAME,
     ProceduralOptions, ShapeEntry, Split, SplitRule, TemplateOptions, read_shape, scan_faust,
@@ -144,7 +145,8 @@ pub struct Args {
     #[arg(long, default_value_t = 0, conflicts_with = "from")]
     pub seed: u64,
     /// --procedural: scale of every joint's angle range (1: the largest single-joint bend is
-    /// 40°; 0: every pose is the rest pose; at most 1.5).
+    /// 80°, two poses differ by about 9 % of the diameter as FAUST's do; 0: every pose is the
+    /// rest pose; at most 1.5).
     #[arg(long, default_value_t = 1.0, conflicts_with = "from")]
     pub pose_amplitude: f64,
 }
@@ -228,6 +230,7 @@ fn run_procedural(args: &Args) -> Result<()> {
         ..ProceduralOptions::default()
     };
     let manifest = limp_data::write_procedural_dataset(&args.out, &options)?;
+    let dataset = limp_data::Dataset::load(&args.out, &limp_data::LoadOptions::default())?;
     let train = manifest.indices_of(Split::Train).len();
     let test = manifest.indices_of(Split::Test).len();
     println!(
@@ -238,7 +241,27 @@ fn run_procedural(args: &Args) -> Result<()> {
         args.out.display(),
         started.elapsed().as_secs_f64()
     );
+    print_variation(&dataset.variation());
     Ok(())
+}
+
+/// Prints the pose and style change of a collection (what makes it hard to learn).
+fn print_variation(variation: &Variation) {
+    let line = |what: &str, summary: Option<limp_data::variation::ChangeSummary>, of: &str| {
+        match summary {
+            Some(s) => println!(
+                "{what} change: mean {:.2} % of the diameter (min {:.2} %, max {:.2} %; {} pairs {of})",
+                s.mean_percent, s.min_percent, s.max_percent, s.pairs
+            ),
+            None => println!("{what} change: no pair {of}"),
+        }
+    };
+    line("pose", variation.pose, "of one style in two poses");
+    line("style", variation.style, "of one pose in two styles");
+    println!(
+        "(mean point distance after rigid alignment, as the no-swap baseline of `limp eval`; \
+         FAUST's poses: 9.3 %)"
+    );
 }
 
 /// Wall-clock time of each stage, in order.
@@ -293,7 +316,7 @@ fn run_from(from: &Path, args: &Args) -> Result<()> {
     for vertex in &mut reduced.kept_vertices {
         *vertex = connectivity.origins[*vertex as usize];
     }
-    let quality = stages.time("quality", || Ok(measure(&meshes, &reduced)))?;
+    let quality = stages.time("quality", || Ok(measure(&meshes, &reduced, &scanned.shapes)))?;
 
     // === Write provenance, meshes, kept map, and the manifest last
     let shapes = output_entries(&scanned.shapes, args.format)?;
@@ -806,6 +829,8 @@ struct Quality {
     /// Largest sampled Hausdorff distance between a shape and its decimation, as a fraction of
     /// that shape's bounding-box diagonal, and the shape (manifest index) where it is reached.
     hausdorff: (f64, usize),
+    /// Pose and style change of the output shapes (`limp_data::variation`).
+    variation: Variation,
 }
 
 /// The sliver thresholds of the decimation (degrees): smallest and largest angle.
@@ -814,7 +839,7 @@ fn sliver_thresholds() -> (f64, f64) {
     (options.min_angle_degrees, options.max_angle_degrees)
 }
 
-fn measure(meshes: &[TriMesh], reduced: &Reduced) -> Quality {
+fn measure(meshes: &[TriMesh], reduced: &Reduced, shapes: &[ShapeEntry]) -> Quality {
     let (min_angle, max_angle) = sliver_thresholds();
     type Slivers = Vec<usize>;
     let per_shape: Vec<(TriangleQuality, TriangleQuality, f64, Slivers, Slivers)> = meshes
@@ -857,7 +882,17 @@ fn measure(meshes: &[TriMesh], reduced: &Reduced) -> Quality {
         slivers_after.iter().for_each(|&f| sliver_after[f] = true);
     }
     let count = |flags: &[bool]| flags.iter().filter(|&&sliver| sliver).count();
-    Quality { before, after, slivers: (count(&sliver_before), count(&sliver_after)), hausdorff }
+    let views: Vec<&[[f64; 3]]> = reduced.positions.iter().map(Vec::as_slice).collect();
+    let styles: Vec<&str> = shapes.iter().map(|s| s.style.as_str()).collect();
+    let poses: Vec<&str> = shapes.iter().map(|s| s.pose.as_str()).collect();
+    let variation = variation(&views, &styles, &poses);
+    Quality {
+        before,
+        after,
+        slivers: (count(&sliver_before), count(&sliver_after)),
+        hausdorff,
+        variation,
+    }
 }
 
 /// The scanned entries with their output file names (the format's extension), which must stay
@@ -1027,6 +1062,7 @@ fn provenance(
         "input": { "vertices": connectivity.num_input_vertices, "faces": input.num_faces(), "triangles": triangles(&quality.before, quality.slivers.0) },
         "output": { "vertices": reduced.kept_vertices.len(), "faces": reduced.faces.len(), "triangles": triangles(&quality.after, quality.slivers.1) },
         "decimation": decimation,
+        "variation": quality.variation,
         "kept_vertices": KEPT_VERTICES_FILE,
         "faces_from": connectivity.faces_from.as_ref().map(|file| {
             std::path::absolute(file).unwrap_or_else(|_| file.clone())
@@ -1093,6 +1129,7 @@ fn print_summary(summary: &Summary) {
         "slivers (an angle below {min_angle}° or above {max_angle}° on some shape): \
          {slivers_after} of the input's {slivers_before} remain"
     );
+    print_variation(&quality.variation);
     println!();
     if let Some(file) = &connectivity.faces_from {
         println!("faces: those of {} on every shape (--faces-from)", file.display());

@@ -1,9 +1,9 @@
-//! The procedural creature: a quadruped skeleton of round-cone bones (torso, neck, head, a
-//! two-segment tail, four two-segment legs), its style (non-isometric proportions) and pose
+//! The procedural creature: a quadruped skeleton of round-cone bones (a two-segment torso, neck,
+//! head, a two-segment tail, four two-segment legs), its style (non-isometric proportions) and pose
 //! (joint rotations) parameters, and linear-blend skinning of the template by both.
 
 use super::linear::{
-    Matrix, Vector, add, apply, frame_along, multiply, rotation, scale, sub, transpose,
+    Matrix, Vector, add, apply, frame_along, multiply, norm, rotation, scale, sub, transpose,
 };
 use super::sdf::RoundCone;
 use rand::Rng;
@@ -32,11 +32,12 @@ pub(crate) enum LengthGroup {
 }
 
 /// Number of bones of the creature.
-pub const NUM_BONES: usize = 13;
+pub const NUM_BONES: usize = 14;
 
 /// Names of the bones, in index order (pose rotations are indexed the same way).
 pub const BONE_NAMES: [&str; NUM_BONES] = [
     "torso",
+    "chest",
     "neck",
     "head",
     "tail_base",
@@ -61,34 +62,43 @@ const THIGH_RADIUS: f64 = 0.19;
 pub(crate) fn rest_skeleton() -> Vec<Bone> {
     let cone =
         |a: Vector, b: Vector, radius_a: f64, radius_b: f64| RoundCone { a, b, radius_a, radius_b };
+    // The spine bends at the middle of the torso: the hind half is the root, the chest (front
+    // half, carrying the neck and the front legs) turns about the joint at x = 0. The two
+    // halves are one round cone split in two, so the rest surface is the single cone's.
     let mut bones = vec![
         Bone {
             name: BONE_NAMES[0],
             parent: 0,
-            cone: cone([-0.75, 0.0, 0.0], [0.75, 0.0, 0.0], 0.40, 0.44),
+            cone: cone([-0.75, 0.0, 0.0], [0.0, 0.0, 0.0], 0.40, 0.42),
             length_group: LengthGroup::Torso,
         },
         Bone {
             name: BONE_NAMES[1],
             parent: 0,
-            cone: cone([0.70, 0.0, 0.15], [1.05, 0.0, 0.55], 0.25, 0.21),
-            length_group: LengthGroup::Neck,
+            cone: cone([0.0, 0.0, 0.0], [0.75, 0.0, 0.0], 0.42, 0.44),
+            length_group: LengthGroup::Torso,
         },
         Bone {
             name: BONE_NAMES[2],
             parent: 1,
+            cone: cone([0.70, 0.0, 0.15], [1.05, 0.0, 0.55], 0.25, 0.21),
+            length_group: LengthGroup::Neck,
+        },
+        Bone {
+            name: BONE_NAMES[3],
+            parent: 2,
             cone: cone([1.05, 0.0, 0.60], [1.50, 0.0, 0.48], 0.27, 0.17),
             length_group: LengthGroup::Head,
         },
         Bone {
-            name: BONE_NAMES[3],
+            name: BONE_NAMES[4],
             parent: 0,
             cone: cone([-0.72, 0.0, 0.10], [-1.15, 0.0, 0.35], 0.18, 0.16),
             length_group: LengthGroup::Tail,
         },
         Bone {
-            name: BONE_NAMES[4],
-            parent: 3,
+            name: BONE_NAMES[5],
+            parent: 4,
             cone: cone([-1.15, 0.0, 0.35], [-1.55, 0.0, 0.48], 0.16, 0.13),
             length_group: LengthGroup::Tail,
         },
@@ -99,7 +109,7 @@ pub(crate) fn rest_skeleton() -> Vec<Bone> {
             let thigh = bones.len();
             bones.push(Bone {
                 name: BONE_NAMES[thigh],
-                parent: 0,
+                parent: if front { 1 } else { 0 },
                 cone: cone([x, y, -0.10], [x, y, -0.65], THIGH_RADIUS, 0.155),
                 length_group: group,
             });
@@ -223,29 +233,35 @@ impl PoseParameters {
         Self { rotations: vec![[0.0; 3]; NUM_BONES] }
     }
 
-    /// A random articulation: neck, head and tail swing in pitch and yaw, hips swing forward
-    /// and back with a little abduction, knees bend one way. `amplitude` scales every range
-    /// (1 = the default ranges: hip swing ±23°, knee 0–40°, neck ±20°, tail ±30°); the
-    /// torso stays put. The largest single-joint bend at amplitude 1 is 40°.
+    /// A random articulation: the spine bends (the chest turns about the middle of the torso),
+    /// neck, head and tail swing in pitch and yaw, hips swing forward and back with some
+    /// abduction, knees bend one way. `amplitude` scales every range (1 = the default ranges:
+    /// spine ±37° in pitch and ±46° in yaw, neck ±57°, head ±40°, each tail segment ±57° in
+    /// pitch and ±69° in yaw, hip swing ±52° with 0–14° outward abduction, knee 0–80°); the
+    /// hind half of the torso stays put. The draw is not checked for collisions between bones;
+    /// [`crate::ProceduralOptions::pose`] draws until one keeps them apart. At amplitude 1
+    /// two poses of one style then differ by about 9 % of the diameter (mean point distance
+    /// after rigid alignment, [`crate::variation`]), as FAUST's poses do (9.3 %).
     pub fn random(rng: &mut impl Rng, amplitude: f64) -> Self {
         let mut angle = |low: f64, high: f64| amplitude * rng.gen_range(low..=high);
         let mut rotations = vec![[0.0; 3]; NUM_BONES];
         // Pitch is a rotation about y (nose up for negative), yaw about z.
-        rotations[1] = [0.0, angle(-0.35, 0.35), angle(-0.35, 0.35)];
-        rotations[2] = [0.0, angle(-0.3, 0.3), angle(-0.3, 0.3)];
-        rotations[3] = [0.0, angle(-0.35, 0.35), angle(-0.5, 0.5)];
-        rotations[4] = [0.0, angle(-0.35, 0.35), angle(-0.5, 0.5)];
+        rotations[1] = [0.0, angle(-0.33, 0.33), angle(-0.4, 0.4)];
+        rotations[2] = [0.0, angle(-1.0, 1.0), angle(-1.0, 1.0)];
+        rotations[3] = [0.0, angle(-0.7, 0.7), angle(-0.7, 0.7)];
+        rotations[4] = [0.0, angle(-1.0, 1.0), angle(-1.2, 1.2)];
+        rotations[5] = [0.0, angle(-1.0, 1.0), angle(-1.2, 1.2)];
         for leg in 0..4 {
-            let thigh = 5 + 2 * leg;
+            let thigh = 6 + 2 * leg;
             let front = leg < 2;
             let left = leg % 2 == 0;
-            let swing = angle(-0.4, 0.4);
+            let swing = angle(-0.9, 0.9);
             // Abduction moves the foot outward only, so left and right legs never meet.
-            let abduction = angle(0.0, 0.12) * if left { -1.0 } else { 1.0 };
+            let abduction = angle(0.0, 0.25) * if left { -1.0 } else { 1.0 };
             rotations[thigh] = [abduction, swing, 0.0];
             // Front knees fold the foot forward and hind knees backward, keeping the feet of
             // one side apart when the legs swing toward each other.
-            let bend = angle(0.0, 0.7);
+            let bend = angle(0.0, 1.4);
             rotations[thigh + 1] = [0.0, if front { -bend } else { bend }, 0.0];
         }
         Self { rotations }
@@ -317,10 +333,79 @@ pub(crate) fn bone_transforms(
     posed.iter().zip(&styled).map(|(pose_map, style_map)| pose_map.then_after(style_map)).collect()
 }
 
+/// Gap that bones apart in the rest pose must keep in every pose (template units, about a
+/// quarter of a template edge at 1 000 vertices).
+pub(crate) const COLLISION_MARGIN: f64 = 0.03;
+/// Bones closer than this in the rest pose are neighbours about a joint (a knee under the
+/// belly, a neck over a shoulder) and are not checked against each other; the two halves of
+/// the torso count as one bone for this.
+const REST_NEIGHBOURS: f64 = 0.15;
+
+/// The pairs of bones `(b, c)`, `b < c`, that are [`REST_NEIGHBOURS`] apart in the rest pose
+/// and come within [`COLLISION_MARGIN`] of each other in `pose`, for proportions `style` with
+/// every girth multiplied by `girth_margin`; empty when every such pair keeps its gap. Each bone's round
+/// cone is measured through spheres on its axis (radii interpolated between its ends), which
+/// bound it from inside to within a few percent of its radius.
+pub(crate) fn colliding_bones(
+    bones: &[Bone],
+    style: &StyleParameters,
+    pose: &PoseParameters,
+    girth_margin: f64,
+) -> Vec<(usize, usize)> {
+    const SPHERES: usize = 8;
+    let spheres = |pose: &PoseParameters| -> Vec<[(Vector, f64); SPHERES]> {
+        let transforms = bone_transforms(bones, style, pose);
+        bones
+            .iter()
+            .zip(&transforms)
+            .map(|(bone, map)| {
+                let girth = style.bone_scales(bone.length_group).1 * girth_margin;
+                let cone = &bone.cone;
+                std::array::from_fn(|k| {
+                    let t = k as f64 / (SPHERES - 1) as f64;
+                    let centre = add(scale(cone.a, 1.0 - t), scale(cone.b, t));
+                    let radius = (cone.radius_a * (1.0 - t) + cone.radius_b * t) * girth;
+                    (map.apply(centre), radius)
+                })
+            })
+            .collect()
+    };
+    let gap = |all: &[[(Vector, f64); SPHERES]], i: usize, j: usize| {
+        let mut best = f64::INFINITY;
+        for &(p, r) in &all[i] {
+            for &(q, s) in &all[j] {
+                best = best.min(norm(sub(p, q)) - r - s);
+            }
+        }
+        best
+    };
+    let rest = spheres(&PoseParameters::rest());
+    let posed = spheres(pose);
+    (0..bones.len())
+        .flat_map(|i| (i + 1..bones.len()).map(move |j| (i, j)))
+        .filter(|&(i, j)| {
+            // The torso's halves are one body: a neighbour of either is a neighbour of both.
+            let body = |b: usize| if b <= 1 { [0, 1] } else { [b, b] };
+            body(i).iter().all(|&i| body(j).iter().all(|&j| gap(&rest, i, j) > REST_NEIGHBOURS))
+        })
+        .filter(|&(i, j)| gap(&posed, i, j) <= COLLISION_MARGIN)
+        .collect()
+}
+
+/// Half-length of the spine's bend zone (template units): the torso's skinning weight passes
+/// from its hind half to the chest over `x ∈ [−SPINE_BLEND, SPINE_BLEND]` of the rest pose.
+const SPINE_BLEND: f64 = 0.4;
+
 /// Skinning weights of a point: bones whose surfaces are within a few `blend_width` of the
 /// nearest bone surface share it, with weights `exp(−(gap / blend_width)²)` normalized to sum 1.
+/// The two torso halves count as one bone there (their surfaces meet along a seam, where a
+/// distance-based blend would crease the bend); the torso's weight is then split between them
+/// by a smoothstep along the spine over `±SPINE_BLEND`, a bend as wide as the torso is thick.
 pub(crate) fn skinning_weights(bones: &[Bone], point: Vector, blend_width: f64) -> Vec<(u32, f64)> {
-    let distances: Vec<f64> = bones.iter().map(|bone| bone.cone.distance(point)).collect();
+    let mut distances: Vec<f64> = bones.iter().map(|bone| bone.cone.distance(point)).collect();
+    // Index 0 stands for the whole torso until the split below; the chest's own entry goes.
+    distances[0] = distances[0].min(distances[1]);
+    distances[1] = f64::INFINITY;
     let nearest = distances.iter().copied().fold(f64::INFINITY, f64::min);
     // Weights below this are dropped: their influence is under a thousandth of the nearest
     // bone's, well below the triangle size at any template resolution.
@@ -336,6 +421,23 @@ pub(crate) fn skinning_weights(bones: &[Bone], point: Vector, blend_width: f64) 
     let total: f64 = weights.iter().map(|w| w.1).sum();
     for weight in &mut weights {
         weight.1 /= total;
+    }
+    if let Some(position) = weights.iter().position(|w| w.0 == 0) {
+        let torso = weights[position].1;
+        let u = ((point[0] + SPINE_BLEND) / (2.0 * SPINE_BLEND)).clamp(0.0, 1.0);
+        let chest = u * u * (3.0 - 2.0 * u);
+        weights.remove(position);
+        for (bone, share) in [(0, 1.0 - chest), (1, chest)] {
+            if torso * share >= cutoff {
+                weights.push((bone, torso * share));
+            }
+        }
+        // The dropped share (below the cutoff) goes back to the larger half.
+        let total: f64 = weights.iter().map(|w| w.1).sum();
+        for weight in &mut weights {
+            weight.1 /= total;
+        }
+        weights.sort_by_key(|w| w.0);
     }
     weights
 }
@@ -360,7 +462,6 @@ pub(crate) fn skin(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::procedural::linear::norm;
     use rand::SeedableRng;
 
     #[test]
@@ -388,10 +489,59 @@ mod tests {
             assert!(norm(sub(by_child, by_parent)) < 1e-12, "{}", bone.name);
         }
         // A leg's length scales by its style factor and is kept by the pose (rigid per bone).
-        let thigh = &bones[5];
-        let moved = sub(transforms[5].apply(thigh.cone.b), transforms[5].apply(thigh.cone.a));
+        let thigh = &bones[6];
+        let moved = sub(transforms[6].apply(thigh.cone.b), transforms[6].apply(thigh.cone.a));
         let rest = norm(sub(thigh.cone.b, thigh.cone.a));
         assert!((norm(moved) - rest * style.front_leg_length).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_collision_check_sees_legs_that_meet_and_accepts_the_rest_pose() {
+        let bones = rest_skeleton();
+        let neutral = StyleParameters::NEUTRAL;
+        assert!(colliding_bones(&bones, &neutral, &PoseParameters::rest(), 1.0).is_empty());
+        // The front left thigh swung 60° back (a positive rotation about y takes a foot
+        // backward) and the hind left thigh 60° forward: the two
+        // left legs cross under the belly.
+        let mut pose = PoseParameters::rest();
+        pose.rotations[6] = [0.0, 1.05, 0.0];
+        pose.rotations[10] = [0.0, -1.05, 0.0];
+        let hits = colliding_bones(&bones, &neutral, &pose, 1.0);
+        let names: Vec<[&str; 2]> =
+            hits.iter().map(|&(b, c)| [BONE_NAMES[b], BONE_NAMES[c]]).collect();
+        assert!(
+            names.iter().any(|n| n.iter().all(|n| n.contains("left") && !n.contains("thigh"))),
+            "{names:?}"
+        );
+        assert!(names.iter().flatten().all(|n| !n.contains("right")), "{names:?}");
+        // The same swings in the other directions open the legs apart.
+        pose.rotations[6] = [0.0, -0.5, 0.0];
+        pose.rotations[10] = [0.0, 0.5, 0.0];
+        assert!(colliding_bones(&bones, &neutral, &pose, 1.0).is_empty());
+        // A knee folded under the belly is a neighbour of the torso, not a collision.
+        let mut folded = PoseParameters::rest();
+        folded.rotations[11] = [0.0, 1.4, 0.0];
+        assert!(colliding_bones(&bones, &neutral, &folded, 1.0).is_empty());
+    }
+
+    #[test]
+    fn the_spine_split_is_a_smoothstep_between_the_halves() {
+        let bones = rest_skeleton();
+        // On the back of the torso: only the two halves, the chest's share growing along x.
+        let mut previous = 0.0;
+        for x in [-0.45, -0.3, -0.1, 0.0, 0.1, 0.3] {
+            let weights = skinning_weights(&bones, [x, 0.0, 0.42], 0.12);
+            let total: f64 = weights.iter().map(|w| w.1).sum();
+            assert!((total - 1.0).abs() < 1e-12);
+            let chest: f64 = weights.iter().filter(|w| w.0 == 1).map(|w| w.1).sum();
+            assert!(chest >= previous, "x = {x}: {weights:?}");
+            previous = chest;
+        }
+        let at = |x: f64| skinning_weights(&bones, [x, 0.0, 0.42], 0.12);
+        assert!(at(-0.45).iter().all(|w| w.0 != 1), "{:?}", at(-0.45));
+        let middle = at(0.0);
+        assert_eq!(middle.len(), 2);
+        assert!((middle[0].1 - 0.5).abs() < 1e-12 && (middle[1].1 - 0.5).abs() < 1e-12);
     }
 
     #[test]
@@ -400,12 +550,12 @@ mod tests {
         let on_head_tip = [1.50 + 0.17, 0.0, 0.48];
         let weights = skinning_weights(&bones, on_head_tip, 0.05);
         assert_eq!(weights.len(), 1);
-        assert_eq!(weights[0], (2, 1.0));
+        assert_eq!(weights[0], (3, 1.0));
         let near_knee = [0.52 + 0.155, HIP_OFFSET, -0.65];
         let weights = skinning_weights(&bones, near_knee, 0.05);
         let total: f64 = weights.iter().map(|w| w.1).sum();
         assert!((total - 1.0).abs() < 1e-12);
         let bones_used: Vec<u32> = weights.iter().map(|w| w.0).collect();
-        assert!(bones_used.contains(&5) && bones_used.contains(&6), "{weights:?}");
+        assert!(bones_used.contains(&6) && bones_used.contains(&7), "{weights:?}");
     }
 }

@@ -116,6 +116,18 @@ pub fn aligned_mean_distance(
     mean_point_distance(&motion.apply_all(source), target)
 }
 
+/// Largest distance between two points of the set (exact, `O(n²)`; 0 for fewer than two points).
+pub fn diameter(points: &[[f64; 3]]) -> f64 {
+    let mut best = 0.0f64;
+    for (i, p) in points.iter().enumerate() {
+        for q in &points[i + 1..] {
+            let d = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+            best = best.max(d);
+        }
+    }
+    best.sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
