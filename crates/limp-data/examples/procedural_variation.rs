@@ -10,46 +10,28 @@
 //! (the heat method, robust, t = h²; all rows for a dataset's cached targets).
 
 use heat_geodesics::{HeatOptions, Sources, geodesic_distances};
-use limp_data::variation::{Variation, variation};
+use limp_data::variation::{label_pairs, variation};
 use limp_data::{
     Dataset, HeatGeodesicDistances, LoadOptions, ProceduralFamily, ProceduralOptions,
     TemplateOptions, mean_relative_change,
 };
 use limp_decimate::metrics::sliver_faces;
 
-fn print_variation(v: &Variation) {
-    for (what, summary) in [("pose", v.pose), ("style", v.style)] {
-        match summary {
-            Some(s) => println!(
-                "{what} change of the points: mean {:.2} % of the diameter (min {:.2} %, max {:.2} %, {} pairs)",
-                s.mean_percent, s.min_percent, s.max_percent, s.pairs
-            ),
-            None => println!("{what} change of the points: no pair"),
-        }
-    }
-}
-
 /// Mean geodesic change over same-style pairs and over same-pose pairs.
 fn geodesic_changes(rows: &[Vec<f64>], styles: &[&str], poses: &[&str]) {
-    let (mut pose, mut style) = (Vec::new(), Vec::new());
-    for k in 0..rows.len() {
-        for l in k + 1..rows.len() {
-            if styles[k] == styles[l] && poses[k] != poses[l] {
-                pose.push(mean_relative_change(&rows[k], &rows[l]));
-            } else if poses[k] == poses[l] && styles[k] != styles[l] {
-                style.push(mean_relative_change(&rows[k], &rows[l]));
-            }
-        }
-    }
-    let mean = |v: &[f64]| 100.0 * v.iter().sum::<f64>() / v.len().max(1) as f64;
-    println!("geodesic change: pose {:.2} %, style {:.2} %", mean(&pose), mean(&style));
+    let pairs = label_pairs(styles, poses);
+    let mean = |pairs: &[(usize, usize)]| {
+        let total: f64 = pairs.iter().map(|&(k, l)| mean_relative_change(&rows[k], &rows[l])).sum();
+        100.0 * total / pairs.len().max(1) as f64
+    };
+    println!("geodesic change: pose {:.2} %, style {:.2} %", mean(&pairs.pose), mean(&pairs.style));
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(dir) = std::env::args().nth(1).filter(|a| std::path::Path::new(a).is_dir()) {
         let data = Dataset::load(&dir, &LoadOptions::default())?;
         println!("{dir}: {} shapes of {} vertices", data.len(), data.num_vertices());
-        print_variation(&data.variation());
+        println!("{}", data.variation());
         let targets =
             data.target_matrices(&HeatGeodesicDistances::default(), &data.default_cache())?;
         let rows: Vec<Vec<f64>> = targets
@@ -85,7 +67,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let views: Vec<&[[f64; 3]]> = meshes.iter().map(|m| m.positions()).collect();
     let styles: Vec<&str> = styles.iter().map(String::as_str).collect();
     let poses: Vec<&str> = poses.iter().map(String::as_str).collect();
-    print_variation(&variation(&views, &styles, &poses));
+    println!("{}", variation(&views, &styles, &poses));
     let n = family.template().num_vertices();
     let sources = Sources::Vertices((0..64).map(|i| (i * n / 64) as u32).collect());
     let rows = meshes

@@ -109,8 +109,9 @@ pub use metrics::{
     euclidean_distances,
 };
 pub use procedural::{
-    BONE_NAMES, GENERATOR_VERSION, NUM_BONES, NoDecimation, PoseParameters, ProceduralFamily,
-    ProceduralOptions, ProceduralRecord, QuadricDecimation, StyleParameters, TemplateDecimator,
-    TemplateOptions, TemplateStats, mean_relative_change, write_procedural_dataset,
+    BONE_NAMES, GENERATOR_VERSION, NUM_BONES, NoDecimation, POSE_GIRTH_MARGIN, PoseParameters,
+    ProceduralFamily, ProceduralOptions, ProceduralRecord, QuadricDecimation, StyleParameters,
+    TemplateDecimator, TemplateOptions, TemplateStats, mean_relative_change,
+    write_procedural_dataset,
 };
 pub use sampler::{PairKind, PairSampler};

@@ -7,8 +7,8 @@
 //! measured on the data itself. The **style change** is the same measure between two styles in
 //! one pose. The 100 FAUST registrations read a mean pose change of about 10 % of the diameter.
 
-use crate::Dataset;
 use crate::align::{Reflections, aligned_mean_distance, diameter};
+use crate::{Dataset, ShapeEntry};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -59,6 +59,29 @@ fn change_with_diameter(source: &[[f64; 3]], target: &[[f64; 3]], diameter: f64)
         / diameter.max(f64::MIN_POSITIVE)
 }
 
+/// The unordered pairs `(k, l)`, `k < l`, of a labelled collection that the two changes are
+/// measured over ([`label_pairs`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LabelPairs {
+    /// Shapes of one style in two poses.
+    pub pose: Vec<(usize, usize)>,
+    /// Shapes of one pose in two styles.
+    pub style: Vec<(usize, usize)>,
+}
+
+/// The [`LabelPairs`] of shapes with labels `styles[k]`, `poses[k]`.
+///
+/// # Panics
+/// If the two slices differ in length.
+pub fn label_pairs(styles: &[&str], poses: &[&str]) -> LabelPairs {
+    assert_eq!(styles.len(), poses.len(), "label_pairs: one style and one pose label per shape");
+    let n = styles.len();
+    let all = (0..n).flat_map(|k| (k + 1..n).map(move |l| (k, l)));
+    let pose = all.clone().filter(|&(k, l)| styles[k] == styles[l] && poses[k] != poses[l]);
+    let style = all.filter(|&(k, l)| poses[k] == poses[l] && styles[k] != styles[l]);
+    LabelPairs { pose: pose.collect(), style: style.collect() }
+}
+
 /// The pose and style change of shapes in correspondence, `shapes[k]` with labels
 /// `styles[k]`, `poses[k]`; each unordered pair is measured once (`k < l`, onto `l`).
 ///
@@ -66,37 +89,56 @@ fn change_with_diameter(source: &[[f64; 3]], target: &[[f64; 3]], diameter: f64)
 /// If the three slices differ in length or two shapes differ in vertex count (a contract
 /// violation: the loaders check correspondence).
 pub fn variation(shapes: &[&[[f64; 3]]], styles: &[&str], poses: &[&str]) -> Variation {
-    assert!(
-        shapes.len() == styles.len() && shapes.len() == poses.len(),
-        "variation: one style and one pose label per shape"
-    );
+    assert_eq!(shapes.len(), styles.len(), "variation: one style and one pose label per shape");
+    let pairs = label_pairs(styles, poses);
     let diameters: Vec<f64> = shapes.par_iter().map(|s| diameter(s)).collect();
-    let pairs: Vec<(usize, usize)> =
-        (0..shapes.len()).flat_map(|k| (k + 1..shapes.len()).map(move |l| (k, l))).collect();
-    let measure = |same_style: bool| {
+    let measure = |pairs: &[(usize, usize)]| {
         let values: Vec<f64> = pairs
             .par_iter()
-            .filter(|&&(k, l)| {
-                if same_style {
-                    styles[k] == styles[l] && poses[k] != poses[l]
-                } else {
-                    poses[k] == poses[l] && styles[k] != styles[l]
-                }
-            })
             .map(|&(k, l)| change_with_diameter(shapes[k], shapes[l], diameters[l]))
             .collect();
         ChangeSummary::of(&values)
     };
-    Variation { pose: measure(true), style: measure(false) }
+    Variation { pose: measure(&pairs.pose), style: measure(&pairs.style) }
+}
+
+/// [`variation`] of shapes labelled by their manifest entries (`entries[k]` names `shapes[k]`).
+pub fn variation_of_entries(shapes: &[&[[f64; 3]]], entries: &[ShapeEntry]) -> Variation {
+    let styles: Vec<&str> = entries.iter().map(|s| s.style.as_str()).collect();
+    let poses: Vec<&str> = entries.iter().map(|s| s.pose.as_str()).collect();
+    variation(shapes, &styles, &poses)
 }
 
 impl Dataset {
     /// [`variation`] of every shape of the dataset, by its manifest's labels.
     pub fn variation(&self) -> Variation {
         let shapes: Vec<&[[f64; 3]]> = self.meshes.iter().map(|m| m.positions()).collect();
-        let styles: Vec<&str> = self.manifest.shapes.iter().map(|s| s.style.as_str()).collect();
-        let poses: Vec<&str> = self.manifest.shapes.iter().map(|s| s.pose.as_str()).collect();
-        variation(&shapes, &styles, &poses)
+        variation_of_entries(&shapes, &self.manifest.shapes)
+    }
+}
+
+/// Two lines: `pose change: mean X % of the diameter (min …, max …; N pairs of one style in two
+/// poses)` and the same for the style change (`no pair` where there is none).
+impl std::fmt::Display for Variation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let lines = [
+            ("pose", self.pose, "of one style in two poses"),
+            ("style", self.style, "of one pose in two styles"),
+        ];
+        for (k, (what, summary, of)) in lines.into_iter().enumerate() {
+            if k > 0 {
+                writeln!(f)?;
+            }
+            match summary {
+                Some(s) => write!(
+                    f,
+                    "{what} change: mean {:.2} % of the diameter (min {:.2} %, max {:.2} %; {} pairs {of})",
+                    s.mean_percent, s.min_percent, s.max_percent, s.pairs
+                )?,
+                None => write!(f, "{what} change: no pair {of}")?,
+            }
+        }
+        Ok(())
     }
 }
 
@@ -123,7 +165,10 @@ mod tests {
     fn pairs_are_grouped_by_their_labels() {
         let shapes = [square(1.0, 0.0), square(1.0, 0.5), square(2.0, 0.0), square(2.0, 0.5)];
         let views: Vec<&[[f64; 3]]> = shapes.iter().map(Vec::as_slice).collect();
-        let v = variation(&views, &["a", "a", "b", "b"], &["0", "1", "0", "1"]);
+        let (styles, poses) = (["a", "a", "b", "b"], ["0", "1", "0", "1"]);
+        let pairs = label_pairs(&styles, &poses);
+        assert_eq!((pairs.pose, pairs.style), (vec![(0, 1), (2, 3)], vec![(0, 2), (1, 3)]));
+        let v = variation(&views, &styles, &poses);
         let pose = v.pose.unwrap();
         let style = v.style.unwrap();
         assert_eq!((pose.pairs, style.pairs), (2, 2));

@@ -21,7 +21,7 @@
 //! way included, is refused unless `--force`, which writes into it and removes nothing.
 
 use anyhow::{Context, Result, anyhow, bail, ensure};
-use limp_data::variation::{Variation, variation};
+use limp_data::variation::{Variation, variation_of_entries};
 use limp_data::{
     CacheOutcome, Dataset, DatasetManifest, HeatGeodesicDistances, LoadOptions, MANIFEST_FILE_NAME,
     ProceduralOptions, ShapeEntry, Split, SplitRule, TemplateOptions, read_shape, scan_faust,
@@ -247,17 +247,7 @@ fn run_procedural(args: &Args) -> Result<()> {
 
 /// Prints the pose and style change of a collection (what makes it hard to learn).
 fn print_variation(variation: &Variation) {
-    let line = |what: &str, summary: Option<limp_data::variation::ChangeSummary>, of: &str| {
-        match summary {
-            Some(s) => println!(
-                "{what} change: mean {:.2} % of the diameter (min {:.2} %, max {:.2} %; {} pairs {of})",
-                s.mean_percent, s.min_percent, s.max_percent, s.pairs
-            ),
-            None => println!("{what} change: no pair {of}"),
-        }
-    };
-    line("pose", variation.pose, "of one style in two poses");
-    line("style", variation.style, "of one pose in two styles");
+    println!("{variation}");
     println!(
         "(mean point distance after rigid alignment, as the no-swap baseline of `limp eval`; \
          FAUST's poses: 9.3 %)"
@@ -883,9 +873,7 @@ fn measure(meshes: &[TriMesh], reduced: &Reduced, shapes: &[ShapeEntry]) -> Qual
     }
     let count = |flags: &[bool]| flags.iter().filter(|&&sliver| sliver).count();
     let views: Vec<&[[f64; 3]]> = reduced.positions.iter().map(Vec::as_slice).collect();
-    let styles: Vec<&str> = shapes.iter().map(|s| s.style.as_str()).collect();
-    let poses: Vec<&str> = shapes.iter().map(|s| s.pose.as_str()).collect();
-    let variation = variation(&views, &styles, &poses);
+    let variation = variation_of_entries(&views, shapes);
     Quality {
         before,
         after,

@@ -341,60 +341,98 @@ pub(crate) const COLLISION_MARGIN: f64 = 0.03;
 /// the torso count as one bone for this.
 const REST_NEIGHBOURS: f64 = 0.15;
 
-/// The pairs of bones `(b, c)`, `b < c`, that are [`REST_NEIGHBOURS`] apart in the rest pose
-/// and come within [`COLLISION_MARGIN`] of each other in `pose`, for proportions `style` with
-/// every girth multiplied by `girth_margin`; empty when every such pair keeps its gap. Each bone's round
-/// cone is measured through spheres on its axis (radii interpolated between its ends), which
-/// bound it from inside to within a few percent of its radius.
-pub(crate) fn colliding_bones(
+/// Spheres along each bone's axis for one pose (radii interpolated between the cone's ends,
+/// girths multiplied by `girth_margin`): they bound the round cone from inside to within a few
+/// percent of its radius.
+const SPHERES: usize = 8;
+type BoneSpheres = [(Vector, f64); SPHERES];
+
+fn bone_spheres(
     bones: &[Bone],
     style: &StyleParameters,
     pose: &PoseParameters,
     girth_margin: f64,
-) -> Vec<(usize, usize)> {
-    const SPHERES: usize = 8;
-    let spheres = |pose: &PoseParameters| -> Vec<[(Vector, f64); SPHERES]> {
-        let transforms = bone_transforms(bones, style, pose);
-        bones
-            .iter()
-            .zip(&transforms)
-            .map(|(bone, map)| {
-                let girth = style.bone_scales(bone.length_group).1 * girth_margin;
-                let cone = &bone.cone;
-                std::array::from_fn(|k| {
-                    let t = k as f64 / (SPHERES - 1) as f64;
-                    let centre = add(scale(cone.a, 1.0 - t), scale(cone.b, t));
-                    let radius = (cone.radius_a * (1.0 - t) + cone.radius_b * t) * girth;
-                    (map.apply(centre), radius)
-                })
+) -> Vec<BoneSpheres> {
+    let transforms = bone_transforms(bones, style, pose);
+    bones
+        .iter()
+        .zip(&transforms)
+        .map(|(bone, map)| {
+            let girth = style.bone_scales(bone.length_group).1 * girth_margin;
+            let cone = &bone.cone;
+            std::array::from_fn(|k| {
+                let t = k as f64 / (SPHERES - 1) as f64;
+                let centre = add(scale(cone.a, 1.0 - t), scale(cone.b, t));
+                let radius = (cone.radius_a * (1.0 - t) + cone.radius_b * t) * girth;
+                (map.apply(centre), radius)
             })
-            .collect()
-    };
-    let gap = |all: &[[(Vector, f64); SPHERES]], i: usize, j: usize| {
-        let mut best = f64::INFINITY;
-        for &(p, r) in &all[i] {
-            for &(q, s) in &all[j] {
-                best = best.min(norm(sub(p, q)) - r - s);
-            }
-        }
-        best
-    };
-    let rest = spheres(&PoseParameters::rest());
-    let posed = spheres(pose);
-    (0..bones.len())
-        .flat_map(|i| (i + 1..bones.len()).map(move |j| (i, j)))
-        .filter(|&(i, j)| {
-            // The torso's halves are one body: a neighbour of either is a neighbour of both.
-            let body = |b: usize| if b <= 1 { [0, 1] } else { [b, b] };
-            body(i).iter().all(|&i| body(j).iter().all(|&j| gap(&rest, i, j) > REST_NEIGHBOURS))
         })
-        .filter(|&(i, j)| gap(&posed, i, j) <= COLLISION_MARGIN)
         .collect()
+}
+
+/// The gap between bones `i` and `j` (negative where they overlap).
+fn bone_gap(spheres: &[BoneSpheres], i: usize, j: usize) -> f64 {
+    let mut best = f64::INFINITY;
+    for &(p, r) in &spheres[i] {
+        for &(q, s) in &spheres[j] {
+            best = best.min(norm(sub(p, q)) - r - s);
+        }
+    }
+    best
+}
+
+/// The collision check of poses for one skeleton and style: which pairs of bones are
+/// [`REST_NEIGHBOURS`] apart in the rest pose (computed once), and which of them a pose brings
+/// within [`COLLISION_MARGIN`] of each other.
+#[derive(Debug)]
+pub(crate) struct CollisionCheck<'a> {
+    bones: &'a [Bone],
+    style: StyleParameters,
+    girth_margin: f64,
+    /// The pairs `(b, c)`, `b < c`, apart in the rest pose.
+    apart_at_rest: Vec<(usize, usize)>,
+}
+
+impl<'a> CollisionCheck<'a> {
+    /// The check for proportions `style` with every girth multiplied by `girth_margin`.
+    pub(crate) fn new(bones: &'a [Bone], style: &StyleParameters, girth_margin: f64) -> Self {
+        let rest = bone_spheres(bones, style, &PoseParameters::rest(), girth_margin);
+        // The torso's halves are one body: a neighbour of either is a neighbour of both.
+        let body = |b: usize| if b <= 1 { [0, 1] } else { [b, b] };
+        let apart_at_rest = (0..bones.len())
+            .flat_map(|i| (i + 1..bones.len()).map(move |j| (i, j)))
+            .filter(|&(i, j)| {
+                body(i)
+                    .iter()
+                    .all(|&i| body(j).iter().all(|&j| bone_gap(&rest, i, j) > REST_NEIGHBOURS))
+            })
+            .collect();
+        Self { bones, style: *style, girth_margin, apart_at_rest }
+    }
+
+    /// The pairs apart at rest that `pose` brings within [`COLLISION_MARGIN`]; empty when every
+    /// such pair keeps its gap.
+    pub(crate) fn colliding(&self, pose: &PoseParameters) -> Vec<(usize, usize)> {
+        let posed = bone_spheres(self.bones, &self.style, pose, self.girth_margin);
+        self.apart_at_rest
+            .iter()
+            .copied()
+            .filter(|&(i, j)| bone_gap(&posed, i, j) <= COLLISION_MARGIN)
+            .collect()
+    }
 }
 
 /// Half-length of the spine's bend zone (template units): the torso's skinning weight passes
 /// from its hind half to the chest over `x ∈ [−SPINE_BLEND, SPINE_BLEND]` of the rest pose.
 const SPINE_BLEND: f64 = 0.4;
+
+/// Divides every weight by their sum.
+pub(crate) fn normalize(weights: &mut [(u32, f64)]) {
+    let total: f64 = weights.iter().map(|w| w.1).sum();
+    for weight in weights {
+        weight.1 /= total;
+    }
+}
 
 /// Skinning weights of a point: bones whose surfaces are within a few `blend_width` of the
 /// nearest bone surface share it, with weights `exp(−(gap / blend_width)²)` normalized to sum 1.
@@ -418,10 +456,7 @@ pub(crate) fn skinning_weights(bones: &[Bone], point: Vector, blend_width: f64) 
         })
         .filter(|&(_, weight)| weight >= cutoff)
         .collect();
-    let total: f64 = weights.iter().map(|w| w.1).sum();
-    for weight in &mut weights {
-        weight.1 /= total;
-    }
+    normalize(&mut weights);
     if let Some(position) = weights.iter().position(|w| w.0 == 0) {
         let torso = weights[position].1;
         let u = ((point[0] + SPINE_BLEND) / (2.0 * SPINE_BLEND)).clamp(0.0, 1.0);
@@ -433,10 +468,7 @@ pub(crate) fn skinning_weights(bones: &[Bone], point: Vector, blend_width: f64) 
             }
         }
         // The dropped share (below the cutoff) goes back to the larger half.
-        let total: f64 = weights.iter().map(|w| w.1).sum();
-        for weight in &mut weights {
-            weight.1 /= total;
-        }
+        normalize(&mut weights);
         weights.sort_by_key(|w| w.0);
     }
     weights
@@ -499,14 +531,15 @@ mod tests {
     fn the_collision_check_sees_legs_that_meet_and_accepts_the_rest_pose() {
         let bones = rest_skeleton();
         let neutral = StyleParameters::NEUTRAL;
-        assert!(colliding_bones(&bones, &neutral, &PoseParameters::rest(), 1.0).is_empty());
+        let check = CollisionCheck::new(&bones, &neutral, 1.0);
+        assert!(check.colliding(&PoseParameters::rest()).is_empty());
         // The front left thigh swung 60° back (a positive rotation about y takes a foot
         // backward) and the hind left thigh 60° forward: the two
         // left legs cross under the belly.
         let mut pose = PoseParameters::rest();
         pose.rotations[6] = [0.0, 1.05, 0.0];
         pose.rotations[10] = [0.0, -1.05, 0.0];
-        let hits = colliding_bones(&bones, &neutral, &pose, 1.0);
+        let hits = check.colliding(&pose);
         let names: Vec<[&str; 2]> =
             hits.iter().map(|&(b, c)| [BONE_NAMES[b], BONE_NAMES[c]]).collect();
         assert!(
@@ -517,11 +550,11 @@ mod tests {
         // The same swings in the other directions open the legs apart.
         pose.rotations[6] = [0.0, -0.5, 0.0];
         pose.rotations[10] = [0.0, 0.5, 0.0];
-        assert!(colliding_bones(&bones, &neutral, &pose, 1.0).is_empty());
+        assert!(check.colliding(&pose).is_empty());
         // A knee folded under the belly is a neighbour of the torso, not a collision.
         let mut folded = PoseParameters::rest();
         folded.rotations[11] = [0.0, 1.4, 0.0];
-        assert!(colliding_bones(&bones, &neutral, &folded, 1.0).is_empty());
+        assert!(check.colliding(&folded).is_empty());
     }
 
     #[test]

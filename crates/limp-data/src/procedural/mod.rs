@@ -21,7 +21,9 @@ mod sdf;
 pub use creature::{BONE_NAMES, NUM_BONES, PoseParameters, StyleParameters};
 
 use crate::{DataError, DatasetManifest, ShapeEntry, Split};
-use creature::{Affine, Bone, bone_transforms, rest_skeleton, skin, skinning_weights};
+use creature::{
+    Affine, Bone, CollisionCheck, bone_transforms, rest_skeleton, skin, skinning_weights,
+};
 use limp_mesh::TriMesh;
 use linear::{Vector, sub};
 use rand::SeedableRng;
@@ -490,22 +492,18 @@ impl ProceduralOptions {
 
     /// Pose `p`; independent of `num_poses`. Draws of [`PoseParameters::random`] on pose `p`'s
     /// own stream until one keeps every two bones that are apart in the rest pose apart (by
-    /// `COLLISION_MARGIN`, girths taken 1.2× the template's since a pose serves every style):
-    /// no leg swings into another or into the body, no tail into a thigh.
+    /// `COLLISION_MARGIN`, girths taken [`POSE_GIRTH_MARGIN`]× the template's since a pose
+    /// serves every style): no leg swings into another or into the body, no tail into a thigh.
     pub fn pose(&self, pose: usize) -> PoseParameters {
-        /// Girth factor of the collision check (styles' girths reach 1.35 by default, but
-        /// their bones also move apart as they lengthen).
-        const GIRTH_MARGIN: f64 = 1.1;
         /// Loop exit: at the largest supported amplitude a clear pose takes a few draws.
         const MAX_DRAWS: usize = 10_000;
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         rng.set_stream(2 * pose as u64 + 1);
         let bones = creature::rest_skeleton();
+        let check = CollisionCheck::new(&bones, &StyleParameters::NEUTRAL, POSE_GIRTH_MARGIN);
         for _ in 0..MAX_DRAWS {
             let candidate = PoseParameters::random(&mut rng, self.pose_amplitude);
-            let neutral = StyleParameters::NEUTRAL;
-            let hit = creature::colliding_bones(&bones, &neutral, &candidate, GIRTH_MARGIN);
-            if hit.is_empty() {
+            if check.colliding(&candidate).is_empty() {
                 return candidate;
             }
         }
@@ -518,9 +516,13 @@ impl ProceduralOptions {
     }
 }
 
+/// Girth factor of the collision check of [`ProceduralOptions::pose`] (styles' girths reach
+/// 1.35 by default, but their bones also move apart as they lengthen).
+pub const POSE_GIRTH_MARGIN: f64 = 1.1;
+
 /// The version of the procedural generator: the same options give the same shapes within a
 /// version. 2: the spine joint (14 bones), wider pose ranges with the collision check,
-/// smoothed skinning weights — pose changes of about 9 % of the diameter (1: 13 bones, 3 %).
+/// smoothed skinning weights — pose changes of about 8 % of the diameter (1: 13 bones, 3 %).
 pub const GENERATOR_VERSION: u32 = 2;
 
 fn first_generator() -> u32 {
@@ -648,14 +650,14 @@ fn smooth_weights(
     dense
         .iter()
         .map(|row| {
-            let kept: Vec<(u32, f64)> = row
+            let mut kept: Vec<(u32, f64)> = row
                 .iter()
                 .enumerate()
                 .filter(|&(_, &w)| w > floor)
                 .map(|(bone, &w)| (bone as u32, w - floor))
                 .collect();
-            let total: f64 = kept.iter().map(|w| w.1).sum();
-            kept.into_iter().map(|(bone, w)| (bone, w / total)).collect()
+            creature::normalize(&mut kept);
+            kept
         })
         .collect()
 }
@@ -667,12 +669,11 @@ mod tests {
     #[test]
     fn drawn_poses_keep_the_bones_apart_at_every_supported_amplitude() {
         let bones = rest_skeleton();
+        let check = CollisionCheck::new(&bones, &StyleParameters::NEUTRAL, POSE_GIRTH_MARGIN);
         for amplitude in [1.0, 1.5] {
             let options = ProceduralOptions { pose_amplitude: amplitude, ..Default::default() };
             for p in 0..40 {
-                let pose = options.pose(p);
-                let neutral = StyleParameters::NEUTRAL;
-                assert!(creature::colliding_bones(&bones, &neutral, &pose, 1.1).is_empty());
+                assert!(check.colliding(&options.pose(p)).is_empty());
             }
         }
     }
