@@ -142,27 +142,10 @@ fn ablation(root: &Path, limp: &Path, args: &EvalArgs) -> Result<()> {
         let config_path = dir.join(format!("{folder}.toml"));
         std::fs::write(&config_path, variant_config(base_config, priors))
             .with_context(|| format!("writing {}", config_path.display()))?;
-        let started = std::time::Instant::now();
-        if run_dir.join("summary.json").exists() {
-            eprintln!("xtask: {} is trained already", run_dir.display());
-        } else {
-            let resume = run_dir.join("checkpoint.safetensors").exists();
-            let mut command = vec![
-                "train".to_string(),
-                "--config".into(),
-                config_path.display().to_string(),
-                "--data".into(),
-                dataset.display().to_string(),
-                "--out".into(),
-                run_dir.display().to_string(),
-            ];
-            if resume {
-                command.push("--resume".into());
-            }
-            let command: Vec<&str> = command.iter().map(String::as_str).collect();
-            run(limp, &command)?;
-        }
-        let train_seconds = started.elapsed().as_secs_f64();
+        let command = train_command(&config_path, &dataset, &run_dir);
+        let command: Vec<&str> = command.iter().map(String::as_str).collect();
+        run(limp, &command)?;
+        let train_seconds = training_seconds(&run_dir)?;
         let eval_dir = run_dir.join("eval");
         let mut command = vec![
             "eval".to_string(),
@@ -218,6 +201,40 @@ distortion; disentanglement error: average point-to-point distance, units not st
 | Ours Geo (LIMP) | 3.82e-3 | 3.48 |
 ";
 
+/// The `limp train` command of one variant. A run with a checkpoint is resumed: it goes on
+/// where it stopped (an interruption, or a budget of `--iterations`, leaves a `summary.json` of
+/// the steps so far) or, when it finished, trains no further step.
+pub fn train_command(config: &Path, dataset: &Path, run_dir: &Path) -> Vec<String> {
+    let mut command = vec![
+        "train".to_string(),
+        "--config".into(),
+        config.display().to_string(),
+        "--data".into(),
+        dataset.display().to_string(),
+        "--out".into(),
+        run_dir.display().to_string(),
+    ];
+    if run_dir.join("checkpoint.safetensors").exists() {
+        command.push("--resume".into());
+    }
+    command
+}
+
+/// A run's training time: the sum of its phases' seconds in `summary.json`, which `limp train`
+/// computes from every step of `metrics.jsonl` — so a run resumed across sessions counts each
+/// of its steps once, and a run trained before this command counts too.
+pub fn training_seconds(run_dir: &Path) -> Result<f64> {
+    let path = run_dir.join("summary.json");
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let summary: Value =
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    summary["phases"]
+        .as_array()
+        .and_then(|phases| phases.iter().map(|p| p["seconds"].as_f64()).sum::<Option<f64>>())
+        .with_context(|| format!("{} has no phases with their seconds", path.display()))
+}
+
 fn number(metrics: &Value, key: &str) -> Option<f64> {
     metrics["report"][key].as_f64()
 }
@@ -244,17 +261,18 @@ pub fn ablation_table(results: &[(&str, &str, Value, f64)], dataset: &Path, quic
         dataset.display(),
         if quick { ", quick schedule" } else { "" }
     );
-    out += "| variant | interpolation error | same-style pairs | different-style pairs | against the decoded endpoints | distortion p90 | disentanglement error (no-swap baseline) | reconstruction train / test | training time |\n";
-    out += "|---|---|---|---|---|---|---|---|---|\n";
+    out += "| variant | interpolation error | same-style pairs | different-style pairs | against the decoded endpoints | at the endpoints (α = 0, 1) | distortion p90 | disentanglement error (no-swap baseline) | reconstruction train / test | training time |\n";
+    out += "|---|---|---|---|---|---|---|---|---|---|\n";
     for (_, label, metrics, seconds) in results {
         let p90 = metrics["report"]["distortion"]["p90"].as_f64();
         let _ = writeln!(
             out,
-            "| {label} | {} | {} | {} | {} | {} | {} ({}) | {} / {} | {seconds:.0} s |",
+            "| {label} | {} | {} | {} | {} | {} | {} | {} ({}) | {} / {} | {seconds:.0} s |",
             show(number(metrics, "interpolation_error"), 100.0),
             show(number(metrics, "interpolation_error_isometric"), 100.0),
             show(number(metrics, "interpolation_error_non_isometric"), 100.0),
             show(number(metrics, "interpolation_error_decoded_endpoints"), 100.0),
+            show(number(metrics, "endpoint_geodesic_error"), 100.0),
             show(p90, 100.0),
             show(number(metrics, "disentanglement_percent"), 1.0),
             show(number(metrics, "disentanglement_baseline_percent"), 1.0),
@@ -316,6 +334,31 @@ mod tests {
     }
 
     #[test]
+    fn a_variant_with_a_checkpoint_is_resumed_and_timed_from_its_summary() {
+        let base = std::env::temp_dir().join(format!("limp-xtask-variant-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&base);
+        std::fs::create_dir_all(&base).unwrap();
+        let (config, data) = (Path::new("plain.toml"), Path::new("data"));
+        let fresh = train_command(config, data, &base);
+        let out = base.display().to_string();
+        assert_eq!(fresh, ["train", "--config", "plain.toml", "--data", "data", "--out", &out]);
+        // An interrupted run has a checkpoint and a summary of its steps so far: it goes on.
+        std::fs::write(base.join("checkpoint.safetensors"), b"w").unwrap();
+        assert_eq!(train_command(config, data, &base).last().unwrap(), "--resume");
+        assert!(training_seconds(&base).is_err(), "no summary yet");
+        std::fs::write(
+            base.join("summary.json"),
+            r#"{"phases": [{"name": "a", "seconds": 466.25}, {"name": "b", "seconds": 922.5}]}"#,
+        )
+        .unwrap();
+        assert_eq!(training_seconds(&base).unwrap(), 1388.75);
+        std::fs::write(base.join("summary.json"), r#"{"phases": [{"name": "a"}]}"#).unwrap();
+        let e = training_seconds(&base).unwrap_err().to_string();
+        assert!(e.contains("summary.json"), "{e}");
+        std::fs::remove_dir_all(&base).unwrap();
+    }
+
+    #[test]
     fn arguments_are_checked() {
         assert!(EvalArgs::parse(&[]).unwrap_err().to_string().contains("--ablation"));
         let e = EvalArgs::parse(&["--run".into(), "r".into(), "--ablation".into()]).unwrap_err();
@@ -331,6 +374,7 @@ mod tests {
             serde_json::json!({ "report": {
                 "interpolation_error": interp,
                 "interpolation_error_decoded_endpoints": interp / 2.0,
+                "endpoint_geodesic_error": interp / 4.0,
                 "reconstruction": [{ "test": false, "percent_of_diameter": 1.0 }],
             }})
         };
@@ -342,7 +386,7 @@ mod tests {
         let table = ablation_table(&results, Path::new("data"), false);
         assert!(table.contains("— holds: 2.00 % vs 3.00 % vs 5.00 %"), "{table}");
         assert!(table.contains("| plain | 5.00 % |"), "{table}");
-        assert!(table.contains("| – | 2.50 % |"), "the decoded-endpoints column: {table}");
+        assert!(table.contains("| – | 2.50 % | 1.25 % |"), "the endpoint columns: {table}");
         let mut swapped = results.clone();
         swapped[2].2 = metrics(0.04);
         assert!(ablation_table(&swapped, Path::new("data"), false).contains("does NOT hold"));

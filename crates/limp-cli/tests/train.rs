@@ -50,7 +50,8 @@ fn ctrl_c_writes_a_checkpoint_and_exits_with_130() {
     assert!(run.join("checkpoint.safetensors").is_file(), "{}", rest.join("\n"));
     // The run goes on from there.
     let steps = limp_train::trainer::read_metrics(&run.join("metrics.jsonl")).unwrap().len();
-    assert!(steps < 2500, "the run was not interrupted ({steps} steps)");
+    let total = limp_train::Recipe::Procedural.config().unwrap().schedule.schedule().total_steps();
+    assert!(steps < total, "the run was not interrupted ({steps} of {total} steps)");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -247,6 +247,12 @@ pub struct EvalReport {
     /// Mean of [`InterpolationSample::decoded_endpoints_error`] over the decodings that have it.
     #[serde(default)]
     pub interpolation_error_decoded_endpoints: Option<f64>,
+    /// The interpolation error at α = 0 and 1: for each shape that ends an evaluation pair, the
+    /// geodesic distortion of its reconstruction against the data's geodesics (the definition
+    /// of [`InterpolationSample::error`] with the reconstruction as the decoding); mean over
+    /// those shapes. The interpolation error of a path starts from its ends' values.
+    #[serde(default)]
+    pub endpoint_geodesic_error: Option<f64>,
     /// Per-vertex distortion over every interpolated decoding (relative units).
     pub distortion: Option<Summary>,
     /// Every disentanglement swap.
@@ -435,6 +441,15 @@ pub fn evaluate(
             });
         }
     }
+    // The reconstructions' own geodesic error: the interpolation error at α = 0 and 1.
+    let endpoint_errors: Vec<f64> = endpoint_geodesics
+        .iter()
+        .filter_map(|(&k, distances)| {
+            let target: Vec<f64> = data.shapes[k].geodesic.iter().map(|&d| f64::from(d)).collect();
+            let delta = vertex_distortion(distances.as_ref()?, &target, n);
+            Some(delta.iter().sum::<f64>() / n as f64)
+        })
+        .collect();
     let mean_of = |filter: &dyn Fn(&InterpolationSample) -> bool| {
         let chosen: Vec<f64> =
             interpolation.iter().filter(|s| filter(s)).map(|s| s.error).collect();
@@ -477,6 +492,7 @@ pub fn evaluate(
         interpolation_error_decoded_endpoints: mean(
             interpolation.iter().filter_map(|s| s.decoded_endpoints_error).collect(),
         ),
+        endpoint_geodesic_error: mean(endpoint_errors),
         interpolation,
         distortion: Summary::of(&distortions),
         disentanglement_error: mean(disentanglement.iter().map(|s| s.distance).collect()),

@@ -15,6 +15,13 @@ of the data's, as in the interpolation loss (paper Eq. 3, X′ = decodings). It 
 decoded path is from the metric interpolation of its own ends; the reconstruction error of the \
 endpoints does not enter it.";
 
+/// Definition of the interpolation error at the endpoints.
+pub const ENDPOINTS_DEFINITION: &str = "the interpolation error at α = 0 and 1: for each shape \
+that ends an evaluation pair, the geodesic distortion of its reconstruction dec(enc(X)) against \
+D_g(X) (the interpolation error's definition with the reconstruction as the decoding); mean over \
+those shapes. An interpolated decoding is measured against the data's geodesics too, so its \
+error starts from this value at the two ends of its path.";
+
 /// Definition of the disentanglement error.
 pub const DISENTANGLEMENT_DEFINITION: &str = "for shapes i, j of different styles and poses \
 whose combination (style of i, pose of j) is a shape k of the data: decode (z_int(i) | z_ext(j)), \
@@ -84,6 +91,10 @@ pub fn to_markdown(report: &EvalReport, title: &str) -> String {
         "| … against the decoded endpoints | {} |\n",
         percent(report.interpolation_error_decoded_endpoints)
     );
+    out += &format!(
+        "| … at the endpoints (α = 0, 1: the reconstructions' geodesic error) | {} |\n",
+        percent(report.endpoint_geodesic_error)
+    );
     if let Some(d) = report.distortion {
         out += &format!(
             "| per-vertex distortion: median / p90 / p99 / max | {:.2} / {:.2} / {:.2} / {:.2} % |\n",
@@ -132,6 +143,7 @@ pub fn to_markdown(report: &EvalReport, title: &str) -> String {
     out += "\n\nDefinitions:\n";
     out += &format!("- **Interpolation error**: {INTERPOLATION_DEFINITION}\n");
     out += &format!("- **… against the decoded endpoints**: {DECODED_ENDPOINTS_DEFINITION}\n");
+    out += &format!("- **… at the endpoints**: {ENDPOINTS_DEFINITION}\n");
     out += &format!("- **Per-vertex distortion**: {DISTORTION_DEFINITION}\n");
     out += &format!("- **Disentanglement error**: {DISENTANGLEMENT_DEFINITION}\n");
     out += &format!("- **Reconstruction error**: {RECONSTRUCTION_DEFINITION}\n");

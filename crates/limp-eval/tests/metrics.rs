@@ -254,6 +254,14 @@ fn the_error_against_decoded_endpoints_ignores_the_reconstruction_error() {
             assert!(s.error > e.error + 0.05, "{s:?} vs {e:?}");
         }
     }
+    // At the endpoints the exact oracle reproduces the data's geodesics and the shrunk one
+    // scales them by 0.9: a 10 % error by the definition.
+    assert!(exact.endpoint_geodesic_error.unwrap() < 1e-6, "{:?}", exact.endpoint_geodesic_error);
+    let shrunk_ends = shrunk.endpoint_geodesic_error.unwrap();
+    assert!((shrunk_ends - 0.1).abs() < 1e-5, "{shrunk_ends}");
+    for s in shrunk.interpolation.iter().filter(|s| s.alpha == 0.0 || s.alpha == 1.0) {
+        assert!((s.error - shrunk_ends).abs() < 1e-5, "α = 0, 1 read the same: {s:?}");
+    }
     let mean = shrunk.interpolation.iter().filter_map(|s| s.decoded_endpoints_error).sum::<f64>()
         / shrunk.interpolation.len() as f64;
     assert!((shrunk.interpolation_error_decoded_endpoints.unwrap() - mean).abs() < 1e-15);

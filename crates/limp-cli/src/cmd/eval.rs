@@ -95,6 +95,7 @@ pub fn run(args: Args) -> Result<()> {
         "definitions": {
             "interpolation_error": limp_eval::report::INTERPOLATION_DEFINITION,
             "interpolation_error_decoded_endpoints": limp_eval::report::DECODED_ENDPOINTS_DEFINITION,
+            "endpoint_geodesic_error": limp_eval::report::ENDPOINTS_DEFINITION,
             "distortion": limp_eval::report::DISTORTION_DEFINITION,
             "disentanglement_error": limp_eval::report::DISENTANGLEMENT_DEFINITION,
             "reconstruction_error": limp_eval::report::RECONSTRUCTION_DEFINITION,
