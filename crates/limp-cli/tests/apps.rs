@@ -11,7 +11,7 @@ use common::{limp_ok, scratch, stderr, stdout, text};
 use limp_data::{ProceduralOptions, TemplateOptions};
 use limp_mesh::{TriMesh, read_mesh, read_ply_with_colors};
 use limp_train::TrainConfig;
-use limp_train::schedule::{Phase, Schedule, TermWeights};
+use limp_train::schedule::{Phase, PhaseWeights, Schedule, TermWeights};
 
 fn is_png(path: &Path) -> bool {
     std::fs::read(path).is_ok_and(|bytes| bytes.starts_with(b"\x89PNG"))
@@ -28,16 +28,8 @@ fn trained_run(root: &Path) -> (PathBuf, PathBuf) {
         ..Default::default()
     };
     limp_data::write_procedural_dataset(&data, &options).unwrap();
-    let weights = TermWeights {
-        recon: 1.0,
-        kl: 1e-5,
-        interp_geodesic: 0.0,
-        interp_local_euclidean: 0.0,
-        disent_int: 0.0,
-        disent_ext: 0.0,
-        recon_points: 0.0,
-        recon_local: 0.0,
-    };
+    let weights =
+        PhaseWeights { kl: 1e-5, terms: TermWeights { reconstruction: 1.0, ..TermWeights::ZERO } };
     let mut config = TrainConfig { seed: 1, up_axis: Some(2), ..TrainConfig::default() };
     config.batch.shapes = 4;
     config.optimizer.learning_rate = 1e-2;

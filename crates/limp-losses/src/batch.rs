@@ -44,7 +44,7 @@ impl TermKind {
     ];
 
     /// A short name for logs.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             TermKind::Reconstruction => "reconstruction",
             TermKind::InterpolationGeodesic => "interpolation-geodesic",
@@ -54,6 +54,60 @@ impl TermKind {
             TermKind::ReconstructionPoints => "reconstruction-points",
             TermKind::ReconstructionLocal => "reconstruction-local",
         }
+    }
+
+    /// The key of the term's weight in a training schedule (`recon = 200.0` in a phase's
+    /// `weights` table of a config).
+    pub fn key(self) -> &'static str {
+        match self {
+            TermKind::Reconstruction => "recon",
+            TermKind::InterpolationGeodesic => "interp_geodesic",
+            TermKind::InterpolationLocalEuclidean => "interp_local_euclidean",
+            TermKind::DisentIntrinsic => "disent_int",
+            TermKind::DisentExtrinsic => "disent_ext",
+            TermKind::ReconstructionPoints => "recon_points",
+            TermKind::ReconstructionLocal => "recon_local",
+        }
+    }
+
+    /// The abbreviation of a progress line (`recon=0.0012 interp_g=0.0071 …`).
+    pub fn abbreviation(self) -> &'static str {
+        match self {
+            TermKind::Reconstruction => "recon",
+            TermKind::InterpolationGeodesic => "interp_g",
+            TermKind::InterpolationLocalEuclidean => "interp_l",
+            TermKind::DisentIntrinsic => "int",
+            TermKind::DisentExtrinsic => "ext",
+            TermKind::ReconstructionPoints => "points",
+            TermKind::ReconstructionLocal => "rlocal",
+        }
+    }
+
+    /// The kind whose [`name`](Self::name) this is.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// The kind whose [`key`](Self::key) this is.
+    pub fn from_key(key: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.key() == key)
+    }
+
+    /// Whether the term is one of the paper's metric-preservation priors (interpolation and
+    /// disentanglement), which a plain VAE leaves out; the reconstruction terms are not.
+    pub fn is_prior(self) -> bool {
+        matches!(
+            self,
+            TermKind::InterpolationGeodesic
+                | TermKind::InterpolationLocalEuclidean
+                | TermKind::DisentIntrinsic
+                | TermKind::DisentExtrinsic
+        )
+    }
+
+    /// Whether the term needs geodesic distances of the decoded shapes.
+    pub fn uses_geodesics(self) -> bool {
+        matches!(self, TermKind::InterpolationGeodesic | TermKind::DisentExtrinsic)
     }
 
     fn index(self) -> usize {
@@ -98,6 +152,39 @@ impl Default for TermWeights {
 }
 
 impl TermWeights {
+    /// Every weight zero: every term off.
+    pub const ZERO: TermWeights = TermWeights {
+        reconstruction: 0.0,
+        interpolation_geodesic: 0.0,
+        interpolation_local_euclidean: 0.0,
+        disent_intrinsic: 0.0,
+        disent_extrinsic: 0.0,
+        reconstruction_points: 0.0,
+        reconstruction_local: 0.0,
+    };
+
+    /// The weight of each kind given by `weight`.
+    pub fn from_fn(mut weight: impl FnMut(TermKind) -> f64) -> TermWeights {
+        let mut w = TermWeights::ZERO;
+        for kind in TermKind::ALL {
+            w.set(kind, weight(kind));
+        }
+        w
+    }
+
+    /// Sets the weight of one kind.
+    pub fn set(&mut self, kind: TermKind, weight: f64) {
+        *match kind {
+            TermKind::Reconstruction => &mut self.reconstruction,
+            TermKind::InterpolationGeodesic => &mut self.interpolation_geodesic,
+            TermKind::InterpolationLocalEuclidean => &mut self.interpolation_local_euclidean,
+            TermKind::DisentIntrinsic => &mut self.disent_intrinsic,
+            TermKind::DisentExtrinsic => &mut self.disent_extrinsic,
+            TermKind::ReconstructionPoints => &mut self.reconstruction_points,
+            TermKind::ReconstructionLocal => &mut self.reconstruction_local,
+        } = weight;
+    }
+
     /// The weight of one kind.
     pub fn get(&self, kind: TermKind) -> f64 {
         match kind {
@@ -393,5 +480,36 @@ impl LossEvaluator {
             summary.gradient_norm = summary.gradient_norm.sqrt();
         }
         BatchLoss { terms, total, gradients, skipped }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_kind_has_its_own_names_and_weight() {
+        for (i, kind) in TermKind::ALL.into_iter().enumerate() {
+            assert_eq!(kind.index(), i);
+            assert_eq!(TermKind::from_name(kind.name()), Some(kind));
+            assert_eq!(TermKind::from_key(kind.key()), Some(kind));
+            for other in TermKind::ALL.into_iter().filter(|&o| o != kind) {
+                assert_ne!(kind.name(), other.name());
+                assert_ne!(kind.key(), other.key());
+                assert_ne!(kind.abbreviation(), other.abbreviation());
+            }
+            // `set` and `get` address the same field, and no other.
+            let mut w = TermWeights::ZERO;
+            w.set(kind, 2.5);
+            for other in TermKind::ALL {
+                assert_eq!(w.get(other), if other == kind { 2.5 } else { 0.0 }, "{other:?}");
+            }
+        }
+        assert_eq!(TermKind::from_key("reconstruction"), None);
+        let w = TermWeights::from_fn(|k| k.index() as f64);
+        assert!(TermKind::ALL.into_iter().all(|k| w.get(k) == k.index() as f64));
+        let priors: Vec<TermKind> = TermKind::ALL.into_iter().filter(|k| k.is_prior()).collect();
+        assert_eq!(priors.len(), 4);
+        assert!(TermKind::ALL.into_iter().filter(|k| k.uses_geodesics()).all(|k| k.is_prior()));
     }
 }

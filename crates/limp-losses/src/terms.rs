@@ -11,6 +11,7 @@
 //! divided by `|P|` under [`Reduction::Mean`]. The decoded shapes themselves (`dec(z_i)`,
 //! `dec((1−α)z_i + αz_j)`, …) are the trainer's business: here they are plain `n × 3` buffers.
 
+use crate::batch::TermKind;
 use crate::metric::{
     EuclideanMetric, LocalEuclideanMetric, Metric, PairObjective, SourceRows, check_positions,
 };
@@ -171,7 +172,7 @@ pub fn reconstruction(
     options.validate()?;
     let target = Target::Single(targets.euclidean);
     evaluate(
-        "reconstruction",
+        TermKind::Reconstruction.name(),
         &EuclideanMetric,
         positions,
         &target,
@@ -194,7 +195,7 @@ pub fn reconstruction_points(
     positions: &[[f64; 3]],
     targets: &ShapeTargets<'_>,
 ) -> Result<TermOutput, LossError> {
-    const TERM: &str = "reconstruction-points";
+    const TERM: &str = TermKind::ReconstructionPoints.name();
     let DistanceTarget::Euclidean(data) = targets.euclidean else {
         return Err(LossError::InvalidOption {
             name: "targets.euclidean",
@@ -270,7 +271,7 @@ pub fn interpolation_geodesic(
     options.validate()?;
     let target = Target::interpolated(first.geodesic, second.geodesic, alpha)?;
     evaluate(
-        "interpolation-geodesic",
+        TermKind::InterpolationGeodesic.name(),
         geodesic,
         positions,
         &target,
@@ -304,7 +305,7 @@ pub fn interpolation_local_euclidean(
     }
     let local = LocalEuclideanMetric::new(geodesic_target, options.local_fraction)?;
     evaluate(
-        "interpolation-local-euclidean",
+        TermKind::InterpolationLocalEuclidean.name(),
         &local,
         positions,
         &euclidean_target,
@@ -327,7 +328,7 @@ pub fn disent_intrinsic(
     options.validate()?;
     let target = Target::Single(targets.euclidean);
     evaluate(
-        "disent-intrinsic",
+        TermKind::DisentIntrinsic.name(),
         &EuclideanMetric,
         positions,
         &target,
@@ -352,7 +353,7 @@ pub fn disent_extrinsic(
     options.validate()?;
     let target = Target::Single(targets.geodesic);
     evaluate(
-        "disent-extrinsic",
+        TermKind::DisentExtrinsic.name(),
         geodesic,
         positions,
         &target,

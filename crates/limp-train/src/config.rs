@@ -284,8 +284,8 @@ impl ScheduleSection {
             let mut released = Schedule::released(self.length);
             for phase in &mut released.phases {
                 phase.weights.kl = self.kl;
-                phase.weights.recon_points = self.recon_points;
-                phase.weights.recon_local = self.recon_local;
+                phase.weights.terms.reconstruction_points = self.recon_points;
+                phase.weights.terms.reconstruction_local = self.recon_local;
             }
             released
         });
@@ -571,10 +571,22 @@ mod tests {
                 .map(|p| p.weights)
                 .collect::<Vec<_>>()
         );
-        assert!(all.iter().any(|w| w.interp_geodesic > 0.0 && w.disent_ext > 0.0));
-        assert!(euclidean.iter().all(|w| w.interp_geodesic == 0.0 && w.disent_ext == 0.0));
-        assert!(euclidean.iter().any(|w| w.interp_local_euclidean > 0.0 && w.disent_int > 0.0));
-        assert!(none.iter().all(|w| !w.needs_pairs() && w.recon > 0.0));
+        assert!(
+            all.iter()
+                .any(|w| w.terms.interpolation_geodesic > 0.0 && w.terms.disent_extrinsic > 0.0)
+        );
+        assert!(
+            euclidean
+                .iter()
+                .all(|w| w.terms.interpolation_geodesic == 0.0 && w.terms.disent_extrinsic == 0.0)
+        );
+        assert!(
+            euclidean
+                .iter()
+                .any(|w| w.terms.interpolation_local_euclidean > 0.0
+                    && w.terms.disent_intrinsic > 0.0)
+        );
+        assert!(none.iter().all(|w| !w.needs_pairs() && w.terms.reconstruction > 0.0));
         let e = parse("[schedule]\npriors = \"some\"\n").unwrap_err().to_string();
         assert!(e.contains("priors"), "{e}");
         let mut c = TrainConfig::default();
@@ -638,12 +650,14 @@ mod tests {
         let c = parse("[schedule]\nkl = 0.01\nrecon_points = 0.5\npriors = \"none\"\n").unwrap();
         let phases = c.schedule.schedule().phases;
         assert_eq!(phases.len(), 4);
-        assert!(phases.iter().all(|p| p.weights.kl == 0.01 && p.weights.recon_points == 0.5));
-        let d = parse("").unwrap().schedule.schedule().phases;
         assert!(
-            d.iter().all(|p| p.weights.recon_points == 0.0
-                && p.weights.kl == crate::schedule::DEFAULT_KL_WEIGHT)
+            phases
+                .iter()
+                .all(|p| p.weights.kl == 0.01 && p.weights.terms.reconstruction_points == 0.5)
         );
+        let d = parse("").unwrap().schedule.schedule().phases;
+        assert!(d.iter().all(|p| p.weights.terms.reconstruction_points == 0.0
+            && p.weights.kl == crate::schedule::DEFAULT_KL_WEIGHT));
         let e = parse("[schedule]\nrecon_points = -1.0\n").unwrap_err().to_string();
         assert!(e.contains("recon_points"), "{e}");
     }

@@ -11,7 +11,7 @@
 //! let schedule = Schedule::released(0.01);
 //! assert_eq!(schedule.phases.len(), 4);
 //! let (index, phase) = schedule.phase_at(0).unwrap();
-//! assert_eq!((index, phase.weights.interp_geodesic), (0, 0.0));
+//! assert_eq!((index, phase.weights.terms.interpolation_geodesic), (0, 0.0));
 //! ```
 //!
 //! # Current state / limitations

@@ -14,75 +14,99 @@
 //! and the total loss is `recon + KL + interp_scale · interp + disent_scale · (int + ext)` with
 //! `interp_scale = 0.1`, `disent_scale = 10`.
 
+pub use limp_losses::{TermKind, TermWeights};
 use serde::{Deserialize, Serialize};
 
-/// Weights of the loss terms inside one phase. A zero weight turns the term off, so its
-/// (possibly expensive) computation is skipped.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields, default)]
-pub struct TermWeights {
-    /// Reconstruction (relative Euclidean distance-matrix error, paper eq. 2).
-    pub recon: f64,
+/// Weights of one phase: the KL divergence's and each loss term's (`limp_losses::TermKind`,
+/// whose [`key`](TermKind::key) names it in a config: `recon`, `interp_geodesic`, …). A zero
+/// weight turns the term off, so its (possibly expensive) computation is skipped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhaseWeights {
     /// KL divergence of the posterior to the unit Gaussian.
     pub kl: f64,
-    /// Interpolation under the geodesic metric (paper eq. 3, all pairs of points).
-    pub interp_geodesic: f64,
-    /// Interpolation under the local Euclidean metric (paper eq. 3, pairs within 10 % of the
-    /// target's maximum geodesic distance).
-    pub interp_local_euclidean: f64,
-    /// Disentanglement of the intrinsic part (paper eq. 5, isometric pairs).
-    pub disent_int: f64,
-    /// Disentanglement of the extrinsic part (paper eq. 6, non-isometric pairs).
-    pub disent_ext: f64,
-    /// Point-wise reconstruction in the data's frame (`limp_losses::reconstruction_points`;
-    /// not in the paper: it pins the decodings' orientation, which no distance term sees).
-    pub recon_points: f64,
-    /// Local-Euclidean metric on the reconstruction (`limp_losses::reconstruction_local`; not
-    /// in the paper: it keeps the decoded surface locally accurate under a global absolute
-    /// reconstruction error).
-    pub recon_local: f64,
+    /// The loss terms: the reconstruction (`recon`, paper Eq. 2; `recon_points`, point-wise in
+    /// the data's frame, and `recon_local`, local-Euclidean, are not in the paper), the
+    /// interpolation (Eq. 3: `interp_geodesic` on all pairs, `interp_local_euclidean` on pairs
+    /// within 10 % of the target's largest geodesic distance) and the disentanglement
+    /// (`disent_int`, Eq. 5, isometric pairs; `disent_ext`, Eq. 6, non-isometric pairs).
+    pub terms: limp_losses::TermWeights,
 }
 
-impl TermWeights {
+impl Default for PhaseWeights {
+    /// Every weight zero.
+    fn default() -> Self {
+        Self { kl: 0.0, terms: limp_losses::TermWeights::ZERO }
+    }
+}
+
+impl PhaseWeights {
+    /// The weight of one term.
+    pub fn get(&self, kind: TermKind) -> f64 {
+        self.terms.get(kind)
+    }
+
     /// Whether any term that needs decoded interpolations is on.
     pub fn needs_pairs(&self) -> bool {
-        self.interp_geodesic != 0.0
-            || self.interp_local_euclidean != 0.0
-            || self.disent_int != 0.0
-            || self.disent_ext != 0.0
+        TermKind::ALL.into_iter().any(|k| k.is_prior() && self.get(k) != 0.0)
     }
 
     /// Whether any term needs geodesic distances of decoded shapes.
     pub fn needs_geodesics(&self) -> bool {
-        self.interp_geodesic != 0.0 || self.disent_ext != 0.0
+        TermKind::ALL.into_iter().any(|k| k.uses_geodesics() && self.get(k) != 0.0)
     }
 
     /// Every weight multiplied by the group scale it belongs to: the interpolation terms by
     /// `interp_scale`, the disentanglement terms by `disent_scale`.
-    pub fn scaled(&self, interp_scale: f64, disent_scale: f64) -> TermWeights {
-        TermWeights {
-            recon: self.recon,
-            recon_points: self.recon_points,
-            recon_local: self.recon_local,
+    pub fn scaled(&self, interp_scale: f64, disent_scale: f64) -> PhaseWeights {
+        let scale = |kind| match kind {
+            TermKind::InterpolationGeodesic | TermKind::InterpolationLocalEuclidean => interp_scale,
+            TermKind::DisentIntrinsic | TermKind::DisentExtrinsic => disent_scale,
+            _ => 1.0,
+        };
+        PhaseWeights {
             kl: self.kl,
-            interp_geodesic: self.interp_geodesic * interp_scale,
-            interp_local_euclidean: self.interp_local_euclidean * interp_scale,
-            disent_int: self.disent_int * disent_scale,
-            disent_ext: self.disent_ext * disent_scale,
+            terms: limp_losses::TermWeights::from_fn(|k| self.get(k) * scale(k)),
         }
     }
 
-    fn iter(&self) -> [(&'static str, f64); 8] {
-        [
-            ("recon", self.recon),
-            ("recon_points", self.recon_points),
-            ("recon_local", self.recon_local),
-            ("kl", self.kl),
-            ("interp_geodesic", self.interp_geodesic),
-            ("interp_local_euclidean", self.interp_local_euclidean),
-            ("disent_int", self.disent_int),
-            ("disent_ext", self.disent_ext),
-        ]
+    /// Every weight with its config key, KL first.
+    fn iter(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+        std::iter::once(("kl", self.kl))
+            .chain(TermKind::ALL.into_iter().map(|k| (k.key(), self.get(k))))
+    }
+}
+
+impl Serialize for PhaseWeights {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(None)?;
+        for (key, value) in self.iter() {
+            map.serialize_entry(key, &value)?;
+        }
+        map.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for PhaseWeights {
+    /// A table of weights by key; a key left out is 0, an unknown key an error that lists the
+    /// known ones.
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let table = std::collections::BTreeMap::<String, f64>::deserialize(deserializer)?;
+        let mut weights = PhaseWeights::default();
+        for (key, value) in table {
+            match TermKind::from_key(&key) {
+                Some(kind) => weights.terms.set(kind, value),
+                None if key == "kl" => weights.kl = value,
+                None => {
+                    let known: Vec<&str> = weights.iter().map(|(k, _)| k).collect();
+                    return Err(serde::de::Error::custom(format!(
+                        "unknown weight `{key}`, expected one of {}",
+                        known.join(", ")
+                    )));
+                }
+            }
+        }
+        Ok(weights)
     }
 }
 
@@ -95,7 +119,7 @@ pub struct Phase {
     /// Number of optimizer steps in this phase.
     pub steps: usize,
     /// Inner weights of the terms (before the group scales).
-    pub weights: TermWeights,
+    pub weights: PhaseWeights,
 }
 
 /// A sequence of phases plus the group scales of the total loss.
@@ -162,15 +186,19 @@ impl Schedule {
     /// `length` (at least one step per phase).
     pub fn released(length: f64) -> Self {
         let kl = DEFAULT_KL_WEIGHT;
-        let w = |interp_geodesic, interp_local_euclidean, disent_int, disent_ext| TermWeights {
-            recon: 1.0,
-            recon_points: 0.0,
-            recon_local: 0.0,
+        let w = |interpolation_geodesic,
+                 interpolation_local_euclidean,
+                 disent_intrinsic,
+                 disent_extrinsic| PhaseWeights {
             kl,
-            interp_geodesic,
-            interp_local_euclidean,
-            disent_int,
-            disent_ext,
+            terms: limp_losses::TermWeights {
+                reconstruction: 1.0,
+                interpolation_geodesic,
+                interpolation_local_euclidean,
+                disent_intrinsic,
+                disent_extrinsic,
+                ..limp_losses::TermWeights::ZERO
+            },
         };
         let names = ["reconstruction", "local-euclidean", "geodesic", "refine"];
         let weights = [
@@ -200,13 +228,9 @@ impl Schedule {
     pub fn without_priors(&self) -> Self {
         let mut s = self.clone();
         for p in &mut s.phases {
-            p.weights = TermWeights {
-                recon: p.weights.recon,
-                recon_points: p.weights.recon_points,
-                recon_local: p.weights.recon_local,
-                kl: p.weights.kl,
-                ..Default::default()
-            };
+            for kind in TermKind::ALL.into_iter().filter(|k| k.is_prior()) {
+                p.weights.terms.set(kind, 0.0);
+            }
         }
         s
     }
@@ -215,8 +239,9 @@ impl Schedule {
     pub fn without_geodesic_priors(&self) -> Self {
         let mut s = self.clone();
         for p in &mut s.phases {
-            p.weights.interp_geodesic = 0.0;
-            p.weights.disent_ext = 0.0;
+            for kind in TermKind::ALL.into_iter().filter(|k| k.uses_geodesics()) {
+                p.weights.terms.set(kind, 0.0);
+            }
         }
         s
     }
@@ -239,7 +264,7 @@ impl Schedule {
     }
 
     /// The effective weights at `step`: the phase's inner weights times the group scales.
-    pub fn weights_at(&self, step: usize) -> Option<TermWeights> {
+    pub fn weights_at(&self, step: usize) -> Option<PhaseWeights> {
         self.phase_at(step).map(|(_, p)| p.weights.scaled(self.interp_scale, self.disent_scale))
     }
 
@@ -284,29 +309,55 @@ mod tests {
     use super::*;
 
     #[test]
+    fn weights_are_keyed_by_the_terms_keys() {
+        let w: PhaseWeights =
+            toml::from_str("kl = 0.02\nrecon = 200.0\nrecon_points = 50.0\ndisent_ext = 1.5\n")
+                .unwrap();
+        assert_eq!(w.kl, 0.02);
+        assert_eq!(w.get(TermKind::Reconstruction), 200.0);
+        assert_eq!(w.get(TermKind::ReconstructionPoints), 50.0);
+        assert_eq!(w.get(TermKind::DisentExtrinsic), 1.5);
+        assert_eq!(w.get(TermKind::InterpolationGeodesic), 0.0, "a key left out is 0");
+        // Every key written comes back, and an unknown one is named with the known ones.
+        let all = PhaseWeights { kl: 0.5, terms: TermWeights::from_fn(|k| k as u8 as f64 + 1.0) };
+        let text = toml::to_string(&all).unwrap();
+        assert_eq!(toml::from_str::<PhaseWeights>(&text).unwrap(), all, "{text}");
+        for kind in TermKind::ALL {
+            assert!(text.contains(&format!("{} = ", kind.key())), "{text}");
+        }
+        let e = toml::from_str::<PhaseWeights>("reconstruction = 1.0").unwrap_err().to_string();
+        assert!(e.contains("`reconstruction`") && e.contains("recon, "), "{e}");
+        assert!(e.contains("disent_ext"), "{e}");
+    }
+
+    #[test]
     fn released_schedule_follows_the_design() {
         let s = Schedule::released(1.0);
         s.validate().unwrap();
         assert_eq!(s.total_steps(), 50_000);
         // Phase 1 is reconstruction only: geodesics of an untrained decoder are meaningless.
         let w0 = s.weights_at(0).unwrap();
-        assert!(!w0.needs_pairs() && w0.recon == 1.0 && w0.kl > 0.0);
+        assert!(!w0.needs_pairs() && w0.terms.reconstruction == 1.0 && w0.kl > 0.0);
         // Phase 2: local Euclidean ×10 and disent-int ×10, times the group scales 0.1 and 10.
         let w1 = s.weights_at(10_000).unwrap();
         assert_eq!(
-            (w1.interp_local_euclidean, w1.disent_int, w1.interp_geodesic),
+            (
+                w1.terms.interpolation_local_euclidean,
+                w1.terms.disent_intrinsic,
+                w1.terms.interpolation_geodesic
+            ),
             (1.0, 100.0, 0.0)
         );
         assert!(!w1.needs_geodesics());
         // Phase 3: geodesic interp ×1e-2, local ×1e2, int ×10, ext ×10.
         let w2 = s.weights_at(20_000).unwrap();
-        assert!((w2.interp_geodesic - 1e-3).abs() < 1e-15);
-        assert!((w2.interp_local_euclidean - 10.0).abs() < 1e-12);
-        assert_eq!((w2.disent_int, w2.disent_ext), (100.0, 100.0));
+        assert!((w2.terms.interpolation_geodesic - 1e-3).abs() < 1e-15);
+        assert!((w2.terms.interpolation_local_euclidean - 10.0).abs() < 1e-12);
+        assert_eq!((w2.terms.disent_intrinsic, w2.terms.disent_extrinsic), (100.0, 100.0));
         // Phase 4 lowers the geodesic weight and the disentanglement weights.
         let w3 = s.weights_at(49_999).unwrap();
-        assert!((w3.interp_geodesic - 1e-4).abs() < 1e-15);
-        assert_eq!((w3.disent_int, w3.disent_ext), (10.0, 10.0));
+        assert!((w3.terms.interpolation_geodesic - 1e-4).abs() < 1e-15);
+        assert_eq!((w3.terms.disent_intrinsic, w3.terms.disent_extrinsic), (10.0, 10.0));
         assert!(s.weights_at(50_000).is_none());
     }
 
@@ -337,17 +388,17 @@ mod tests {
         assert_eq!(plain.total_steps(), s.total_steps());
         let euclid = s.without_geodesic_priors();
         assert!(euclid.phases.iter().all(|p| !p.weights.needs_geodesics()));
-        assert!(euclid.phases.iter().any(|p| p.weights.interp_local_euclidean > 0.0));
-        assert!(euclid.phases.iter().any(|p| p.weights.disent_int > 0.0));
+        assert!(euclid.phases.iter().any(|p| p.weights.terms.interpolation_local_euclidean > 0.0));
+        assert!(euclid.phases.iter().any(|p| p.weights.terms.disent_intrinsic > 0.0));
     }
 
     #[test]
     fn validation_names_the_bad_phase_and_term() {
         let mut s = Schedule::released(1.0);
-        s.phases[2].weights.disent_ext = f64::NAN;
+        s.phases[2].weights.terms.disent_extrinsic = f64::NAN;
         let e = s.validate().unwrap_err().to_string();
         assert!(e.contains("phase 2") && e.contains("disent_ext"), "{e}");
-        s.phases[2].weights.disent_ext = 1.0;
+        s.phases[2].weights.terms.disent_extrinsic = 1.0;
         s.phases[1].steps = 0;
         assert_eq!(
             s.validate().unwrap_err(),

@@ -16,7 +16,7 @@
 //! counted; too many consecutive bad steps stop the run with the last good checkpoint intact.
 
 use crate::config::{LengthUnit, TrainConfig};
-use crate::schedule::{Schedule, TermWeights};
+use crate::schedule::{PhaseWeights, Schedule};
 use heat_geodesics::{HeatOptions, TimeStep};
 use limp_data::{PairKind, PairSampler};
 use limp_losses::{
@@ -424,6 +424,21 @@ struct UnitFactors {
     geodesic: f64,
 }
 
+impl UnitFactors {
+    /// The factor of one term: its error's form decides (the point-wise reconstruction is in
+    /// data units whatever the form of the others).
+    fn of(&self, kind: TermKind) -> f64 {
+        match kind {
+            TermKind::Reconstruction => self.reconstruction,
+            TermKind::InterpolationGeodesic | TermKind::DisentExtrinsic => self.geodesic,
+            TermKind::InterpolationLocalEuclidean
+            | TermKind::DisentIntrinsic
+            | TermKind::ReconstructionLocal => self.euclidean,
+            TermKind::ReconstructionPoints => 1.0,
+        }
+    }
+}
+
 impl Trainer {
     /// Prepares a run in `dir`: a new one, or (`resume`) the continuation of the run there on
     /// the same data: [`Trainer::start`] with [`Start::New`] or [`Start::Resume`].
@@ -624,12 +639,12 @@ impl Trainer {
         observer.started(start, total);
         self.truncate_metrics(start)?;
         if !self.has_isometric_pairs
-            && self.schedule.phases.iter().any(|p| p.weights.disent_int > 0.0)
+            && self.schedule.phases.iter().any(|p| p.weights.terms.disent_intrinsic > 0.0)
         {
             observer.message("disent-int is off: the training shapes have no isometric pair (same style, other pose)");
         }
         if !self.has_non_isometric_pairs
-            && self.schedule.phases.iter().any(|p| p.weights.disent_ext > 0.0)
+            && self.schedule.phases.iter().any(|p| p.weights.terms.disent_extrinsic > 0.0)
         {
             observer.message(
                 "disent-ext is off: the training shapes have no non-isometric pair (other style)",
@@ -739,23 +754,23 @@ impl Trainer {
             .map_err(|e| TrainError::Model { message: e.to_string() })
     }
 
-    fn effective_weights(&self, step: u64) -> (usize, String, TermWeights) {
+    fn effective_weights(&self, step: u64) -> (usize, String, PhaseWeights) {
         let (index, phase) = self.schedule.phase_at(step as usize).unwrap_or_else(|| {
             let last = self.schedule.phases.len() - 1;
             (last, &self.schedule.phases[last])
         });
         let mut w = phase.weights.scaled(self.schedule.interp_scale, self.schedule.disent_scale);
         if !self.has_isometric_pairs {
-            w.disent_int = 0.0;
+            w.terms.disent_intrinsic = 0.0;
         }
         if !self.has_non_isometric_pairs {
-            w.disent_ext = 0.0;
+            w.terms.disent_extrinsic = 0.0;
         }
         (index, phase.name.clone(), w)
     }
 
     /// Draws the batch of step `step` from `(seed, step, attempt)` alone.
-    fn draw_batch(&self, step: u64, attempt: u64, weights: &TermWeights) -> StepBatch {
+    fn draw_batch(&self, step: u64, attempt: u64, weights: &PhaseWeights) -> StepBatch {
         let mut rng = ChaCha8Rng::seed_from_u64(step_seed(self.config.seed, step, attempt));
         let count = self.data.shapes.len();
         let base = self.config.batch.shapes.min(count);
@@ -768,7 +783,9 @@ impl Trainer {
         let mut shapes: Vec<usize> = order[..base].to_vec();
         let mut pair_codes: Vec<(DecodedCode, Request)> = Vec::new();
 
-        if weights.interp_geodesic > 0.0 || weights.interp_local_euclidean > 0.0 {
+        if weights.terms.interpolation_geodesic > 0.0
+            || weights.terms.interpolation_local_euclidean > 0.0
+        {
             for _ in 0..self.config.batch.interpolation_pairs {
                 let a = rng.gen_range(0..base);
                 let b = (a + rng.gen_range(1..base)) % base;
@@ -803,10 +820,10 @@ impl Trainer {
                     });
                 }
             };
-        if weights.disent_int > 0.0 {
+        if weights.terms.disent_intrinsic > 0.0 {
             partial(PairKind::Isometric, self.config.batch.isometric_pairs, &mut shapes, &mut rng);
         }
-        if weights.disent_ext > 0.0 {
+        if weights.terms.disent_extrinsic > 0.0 {
             partial(
                 PairKind::NonIsometric,
                 self.config.batch.non_isometric_pairs,
@@ -848,15 +865,7 @@ impl Trainer {
         let (phase, phase_name, weights) = self.effective_weights(step);
         let unit = self.unit_factors;
         self.evaluator
-            .set_weights(limp_losses::TermWeights {
-                reconstruction: weights.recon * unit.reconstruction,
-                interpolation_geodesic: weights.interp_geodesic * unit.geodesic,
-                interpolation_local_euclidean: weights.interp_local_euclidean * unit.euclidean,
-                disent_intrinsic: weights.disent_int * unit.euclidean,
-                disent_extrinsic: weights.disent_ext * unit.geodesic,
-                reconstruction_points: weights.recon_points,
-                reconstruction_local: weights.recon_local * unit.euclidean,
-            })
+            .set_weights(limp_losses::TermWeights::from_fn(|k| weights.get(k) * unit.of(k)))
             .expect("schedule weights are validated finite and non-negative");
         let batch = self.draw_batch(step, attempt, &weights);
         let input = self.encoder_input(&batch, step_seed(self.config.seed, step, 1_000 + attempt));

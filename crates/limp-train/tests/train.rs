@@ -2,7 +2,7 @@
 //! checkpoint + resume reproduces an uninterrupted run bit for bit.
 
 use heat_geodesics::{HeatOptions, Sources};
-use limp_train::schedule::{Phase, Schedule, TermWeights};
+use limp_train::schedule::{Phase, PhaseWeights, Schedule, TermWeights};
 use limp_train::{
     ErrorFormName, LengthUnit, Silent, Start, TrainConfig, TrainError, TrainOutcome, Trainer,
     TrainingSet, TrainingShape, trainer,
@@ -50,15 +50,17 @@ fn tiny_family() -> TrainingSet {
 
 /// Four short phases with every term, so one run crosses every phase boundary.
 fn tiny_config() -> TrainConfig {
-    let w = |g, l, i, e| TermWeights {
-        recon: 1.0,
+    let w = |g, l, i, e| PhaseWeights {
         kl: 1e-4,
-        interp_geodesic: g,
-        interp_local_euclidean: l,
-        disent_int: i,
-        disent_ext: e,
-        recon_points: 0.25,
-        recon_local: 0.5,
+        terms: TermWeights {
+            reconstruction: 1.0,
+            interpolation_geodesic: g,
+            interpolation_local_euclidean: l,
+            disent_intrinsic: i,
+            disent_extrinsic: e,
+            reconstruction_points: 0.25,
+            reconstruction_local: 0.5,
+        },
     };
     let phases = [
         ("reconstruction", 30, w(0.0, 0.0, 0.0, 0.0)),

@@ -9,7 +9,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use limp_data::{ProceduralOptions, Split, TemplateOptions};
-use limp_train::schedule::{Phase, Schedule, TermWeights};
+use limp_train::schedule::{Phase, PhaseWeights, Schedule, TermWeights};
 use limp_train::{AugmentSection, Silent, TrainConfig, TrainedModel, Trainer};
 
 /// Where the fixture lives and what it was made with.
@@ -41,17 +41,18 @@ impl Fixture {
 /// above a small weight at this rate), a tiny KL weight (the sampling noise otherwise hides
 /// the pose differences), no rotation augmentation.
 pub fn train_config() -> TrainConfig {
-    let weights = |interp_local, disent_int, disent_ext| TermWeights {
-        recon: 1.0,
+    let weights = |interp_local, disent_intrinsic, disent_extrinsic| PhaseWeights {
         kl: 1e-6,
-        interp_geodesic: 0.0,
-        interp_local_euclidean: interp_local,
-        disent_int,
-        disent_ext,
-        // The point-wise term keeps the decodings near the data's positions, which the
-        // relative distance error (dominated by near pairs) alone reaches slowly.
-        recon_points: 0.1,
-        recon_local: 0.0,
+        terms: TermWeights {
+            reconstruction: 1.0,
+            interpolation_local_euclidean: interp_local,
+            disent_intrinsic,
+            disent_extrinsic,
+            // The point-wise term keeps the decodings near the data's positions, which the
+            // relative distance error (dominated by near pairs) alone reaches slowly.
+            reconstruction_points: 0.1,
+            ..TermWeights::ZERO
+        },
     };
     let phases = vec![
         Phase { name: "reconstruction".into(), steps: 450, weights: weights(0.0, 0.0, 0.0) },

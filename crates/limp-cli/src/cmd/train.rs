@@ -196,16 +196,7 @@ impl TrainObserver for Progress {
 }
 
 fn short(term: &str) -> &str {
-    match term {
-        "reconstruction" => "recon",
-        "interpolation-geodesic" => "interp_g",
-        "interpolation-local-euclidean" => "interp_l",
-        "disent-intrinsic" => "int",
-        "disent-extrinsic" => "ext",
-        "reconstruction-points" => "points",
-        "reconstruction-local" => "rlocal",
-        other => other,
-    }
+    limp_train::schedule::TermKind::from_name(term).map_or(term, |k| k.abbreviation())
 }
 
 struct Summary {
