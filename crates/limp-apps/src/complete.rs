@@ -28,6 +28,7 @@
 //! 3. the result is the lowest-energy restart.
 
 use limp_data::align::{Reflections, RigidMotion, align};
+use limp_mesh::vector::{cross, dot, sub};
 
 use crate::error::{AppError, check_points};
 use crate::model::{ShapeModel, check_code};
@@ -160,18 +161,6 @@ fn vertex_normals(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<[f64; 3]> {
         }
     }
     normals
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// The rotation `exp([ω]×)` (Rodrigues' formula).

@@ -1,26 +1,8 @@
-//! Small vector helpers and per-triangle measures (normals, extreme angles) used by the guards.
+//! Per-triangle measures (normals, extreme angles) used by the guards, on `limp_mesh::vector`.
 
 pub(crate) type Point = [f64; 3];
 
-#[inline]
-pub(crate) fn sub(a: Point, b: Point) -> Point {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline]
-pub(crate) fn dot(a: Point, b: Point) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-pub(crate) fn cross(a: Point, b: Point) -> Point {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-#[inline]
-pub(crate) fn norm_squared(a: Point) -> f64 {
-    dot(a, a)
-}
+pub(crate) use limp_mesh::vector::{corner_angle, cross, dot, norm_squared, sub};
 
 /// Twice-area normal of the triangle (p0, p1, p2), counter-clockwise orientation.
 #[inline]
@@ -86,15 +68,6 @@ impl SliverThresholds {
     pub(crate) fn is_sliver_triangle(&self, p0: Point, p1: Point, p2: Point) -> bool {
         self.is_sliver(extreme_angle_cosines(p0, p1, p2))
     }
-}
-
-/// Angle (radians) at `apex` of the triangle (apex, p, q).
-#[inline]
-pub(crate) fn corner_angle(apex: Point, p: Point, q: Point) -> f64 {
-    let u = sub(p, apex);
-    let v = sub(q, apex);
-    // atan2 of |u×v| and u·v is accurate for angles near 0 and near π, unlike acos.
-    norm_squared(cross(u, v)).sqrt().atan2(dot(u, v))
 }
 
 #[cfg(test)]

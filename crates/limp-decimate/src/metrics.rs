@@ -10,12 +10,12 @@ use crate::geometry::{Point, SliverThresholds, corner_angle, dot, norm_squared, 
 
 /// Largest corner angle of the mesh, in degrees (0 for a mesh without faces).
 pub fn max_corner_angle_degrees(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> f64 {
-    corner_angles(positions, faces).fold(0.0, f64::max).to_degrees()
+    every_corner_angle(positions, faces).fold(0.0, f64::max).to_degrees()
 }
 
 /// Smallest corner angle of the mesh, in degrees (180 for a mesh without faces).
 pub fn min_corner_angle_degrees(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> f64 {
-    corner_angles(positions, faces).fold(PI, f64::min).to_degrees()
+    every_corner_angle(positions, faces).fold(PI, f64::min).to_degrees()
 }
 
 /// Indices of the sliver faces: those with an angle below `min_angle_degrees` or above
@@ -46,14 +46,11 @@ pub fn sliver_faces(
         .collect()
 }
 
-fn corner_angles<'a>(
+fn every_corner_angle<'a>(
     positions: &'a [[f64; 3]],
     faces: &'a [[u32; 3]],
 ) -> impl Iterator<Item = f64> + 'a {
-    faces.iter().flat_map(move |f| {
-        let p = f.map(|v| positions[v as usize]);
-        (0..3).map(move |i| corner_angle(p[i], p[(i + 1) % 3], p[(i + 2) % 3]))
-    })
+    faces.iter().flat_map(move |f| limp_mesh::vector::corner_angles(positions, *f))
 }
 
 /// Fraction of interior edges that are not Delaunay: the two angles facing the edge (measured

@@ -70,6 +70,7 @@ pub mod generators;
 mod io;
 mod topology;
 mod validate;
+pub mod vector;
 
 pub use error::{Location, MeshError};
 pub use io::{

@@ -2,7 +2,8 @@
 //! components, Euler characteristic and genus, vertex one-rings, bounding box, diameter
 //! estimate and mean edge length.
 
-use crate::validate::{ValidationOptions, dot, sub};
+use crate::validate::ValidationOptions;
+use crate::vector::{dot, sub};
 use crate::{MeshError, Policy, TriMesh};
 
 /// The unique undirected edges of a face list, with the faces around each.

@@ -7,6 +7,7 @@
 //! [`Policy`] of [`ValidationOptions`].
 
 use crate::topology::{MeshEdges, UnionFind};
+use crate::vector::{cross, dot, norm, sub};
 use crate::{MeshError, TriMesh};
 
 /// What to do about one kind of defect.
@@ -477,22 +478,6 @@ fn orient(
         }
     }
     Ok(flipped)
-}
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
 }
 
 #[cfg(test)]

@@ -156,15 +156,7 @@ fn split_quad(positions: &[Vector], quad: [u32; 4]) -> [[u32; 3]; 2] {
     if quality(&first) >= quality(&second) { first } else { second }
 }
 
-/// The three corner angles of a triangle, in radians.
-pub(crate) fn corner_angles(positions: &[Vector], face: [u32; 3]) -> [f64; 3] {
-    std::array::from_fn(|corner| {
-        let p = positions[face[corner] as usize];
-        let u = sub(positions[face[(corner + 1) % 3] as usize], p);
-        let v = sub(positions[face[(corner + 2) % 3] as usize], p);
-        norm(cross(u, v)).atan2(dot(u, v))
-    })
-}
+pub(crate) use limp_mesh::vector::corner_angles;
 
 fn min_angle(positions: &[Vector], face: [u32; 3]) -> f64 {
     corner_angles(positions, face).into_iter().fold(f64::INFINITY, f64::min)

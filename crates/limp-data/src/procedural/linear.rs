@@ -1,4 +1,5 @@
-//! Small 3-D vector and matrix helpers for the procedural family (affine maps of bones).
+//! The 3 × 3 matrix helpers of the procedural family (affine maps of bones), on the vector
+//! arithmetic of `limp_mesh::vector`.
 
 pub(crate) type Vector = [f64; 3];
 /// Row-major 3 × 3 matrix.
@@ -6,29 +7,7 @@ pub(crate) type Matrix = [[f64; 3]; 3];
 
 pub(crate) const IDENTITY: Matrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
-pub(crate) fn add(a: Vector, b: Vector) -> Vector {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-pub(crate) fn sub(a: Vector, b: Vector) -> Vector {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn scale(a: Vector, s: f64) -> Vector {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-
-pub(crate) fn dot(a: Vector, b: Vector) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub(crate) fn cross(a: Vector, b: Vector) -> Vector {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-pub(crate) fn norm(a: Vector) -> f64 {
-    dot(a, a).sqrt()
-}
+pub(crate) use limp_mesh::vector::{add, cross, dot, norm, scale, sub};
 
 pub(crate) fn normalize(a: Vector) -> Vector {
     scale(a, 1.0 / norm(a))
