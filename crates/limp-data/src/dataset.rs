@@ -116,17 +116,23 @@ pub fn check_correspondence(
                 expected: reference.num_vertices(),
             });
         }
-        if options.require_shared_faces && mesh.faces != reference.faces {
-            let face = mesh
-                .faces
-                .iter()
-                .zip(&reference.faces)
-                .position(|(a, b)| a != b)
-                .unwrap_or(mesh.num_faces().min(reference.num_faces()));
+        if options.require_shared_faces && mesh.num_faces() != reference.num_faces() {
+            return Err(DataError::FaceCountMismatch {
+                path: path.clone(),
+                found: mesh.num_faces(),
+                reference: paths[0].clone(),
+                expected: reference.num_faces(),
+            });
+        }
+        if options.require_shared_faces
+            && let Some(face) = mesh.faces.iter().zip(&reference.faces).position(|(a, b)| a != b)
+        {
             return Err(DataError::FacesMismatch {
                 path: path.clone(),
                 face,
+                found: mesh.faces[face],
                 reference: paths[0].clone(),
+                expected: reference.faces[face],
             });
         }
     }

@@ -60,15 +60,35 @@ pub enum DataError {
     },
     /// A shape's faces differ from the first shape's while shared faces are required.
     #[error(
-        "{path}: face {face} differs from face {face} of {reference} (shared connectivity is required)"
+        "{}: face {face} is {found:?}, but face {face} of {} is {expected:?} (shared connectivity is required)",
+        .path.display(), .reference.display()
     )]
     FacesMismatch {
         /// The offending mesh file.
         path: PathBuf,
-        /// The first differing face index (or the shorter face count when the counts differ).
+        /// The first differing face index.
         face: usize,
+        /// That face in the offending file.
+        found: [u32; 3],
         /// The first shape of the dataset.
         reference: PathBuf,
+        /// That face in `reference`.
+        expected: [u32; 3],
+    },
+    /// A shape has another face count than the first shape while shared faces are required.
+    #[error(
+        "{}: {found} faces, but {} has {expected} (shared connectivity is required)",
+        .path.display(), .reference.display()
+    )]
+    FaceCountMismatch {
+        /// The offending mesh file.
+        path: PathBuf,
+        /// Its face count.
+        found: usize,
+        /// The first shape of the dataset.
+        reference: PathBuf,
+        /// The face count of `reference`.
+        expected: usize,
     },
     /// Two entries of a dataset point at the same shape name.
     #[error("{path}: shape `{name}` appears twice in the dataset")]

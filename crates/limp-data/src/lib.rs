@@ -14,8 +14,16 @@
 //!   checksum), rebuilt when the mesh or the metric's options change.
 //!   [`EuclideanDistances`], [`HeatGeodesicDistances`] (heat method, all pairs, symmetrized,
 //!   robust) and [`EdgeGraphDistances`] (Dijkstra proxy) are the computers provided.
+//! - [`TargetSpec`] (`dataset.toml`'s `[targets]`): the metric of the dataset's target
+//!   matrices, with its cache fingerprint; [`Dataset::targets`] and
+//!   [`Dataset::fill_target_cache`] serve them from the dataset's cache (the one loop that
+//!   training, evaluation and preparation use).
 //! - [`scan_faust`], [`scan_tosca`], [`scan_scape`], [`scan_labeled`]: build the manifest of a
 //!   directory of meshes from its file names (or a labels file).
+//! - [`prepare`]: a collection of meshes in correspondence → a dataset directory (one
+//!   connectivity, joint decimation, quality measures, provenance [`prepare::PrepareRecord`],
+//!   kept-vertex map, targets), from [`prepare::PrepareOptions`] to [`prepare::PrepareReport`]
+//!   with typed errors ([`prepare::PrepareError`]); `limp prepare --from` is a thin front end.
 //! - [`PairSampler`]: random, isometric (same style, different pose) and non-isometric
 //!   (different style) pairs; ChaCha8, serializable with serde for exact resumption.
 //! - [`ProceduralFamily`]: a quadruped template (≈ 2 000 vertices by default, closed genus-0,
@@ -91,8 +99,10 @@ mod io;
 mod layouts;
 mod manifest;
 mod metrics;
+pub mod prepare;
 mod procedural;
 mod sampler;
+mod targets;
 pub mod variation;
 
 pub use cache::{
@@ -115,3 +125,4 @@ pub use procedural::{
     write_procedural_dataset,
 };
 pub use sampler::{PairKind, PairSampler};
+pub use targets::{TargetCounts, TargetKind, TargetSpec};

@@ -54,7 +54,7 @@ impl ShapeEntry {
 }
 
 /// The content of `dataset.toml`.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DatasetManifest {
     /// Manifest format version ([`MANIFEST_VERSION`]).
     #[serde(default = "current_version")]
@@ -70,6 +70,10 @@ pub struct DatasetManifest {
     /// train` picks the training recipe of the layout when it has one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub layout: Option<String>,
+    /// The target distance matrices training compares its decodings with
+    /// ([`TargetSpec`](crate::TargetSpec)); the default when absent.
+    #[serde(default)]
+    pub targets: crate::TargetSpec,
     /// The shapes, in the order that defines shape indices.
     pub shapes: Vec<ShapeEntry>,
 }
@@ -81,7 +85,14 @@ fn current_version() -> u32 {
 impl DatasetManifest {
     /// A manifest of the current version.
     pub fn new(name: impl Into<String>, shapes: Vec<ShapeEntry>) -> Self {
-        Self { version: MANIFEST_VERSION, name: name.into(), up_axis: None, layout: None, shapes }
+        Self {
+            version: MANIFEST_VERSION,
+            name: name.into(),
+            up_axis: None,
+            layout: None,
+            targets: crate::TargetSpec::default(),
+            shapes,
+        }
     }
 
     /// Parses a manifest from TOML text; `path` only names the source in errors.
@@ -120,13 +131,20 @@ impl DatasetManifest {
         let dir = dir.as_ref();
         std::fs::create_dir_all(dir).map_err(|error| DataError::io(dir, error))?;
         let path = dir.join(MANIFEST_FILE_NAME);
-        std::fs::write(&path, self.to_toml()).map_err(|error| DataError::io(&path, error))?;
+        let text = self.to_toml();
+        limp_mesh::write_atomic(&path, |file| std::io::Write::write_all(file, text.as_bytes()))
+            .map_err(|error| DataError::io(&path, error))?;
         Ok(path)
     }
 
     /// Indices of the shapes of one split, in manifest order.
     pub fn indices_of(&self, split: Split) -> Vec<usize> {
         (0..self.shapes.len()).filter(|&index| self.shapes[index].split == split).collect()
+    }
+
+    /// The metric of the dataset's targets.
+    pub fn target_metric(&self) -> crate::HeatGeodesicDistances {
+        self.targets.metric_computer()
     }
 
     /// The same manifest with its layout set.
@@ -150,6 +168,7 @@ impl DatasetManifest {
                 message: format!("up_axis = {axis}: must be 0 (x), 1 (y) or 2 (z)"),
             });
         }
+        self.targets.check(path)?;
         if self.shapes.is_empty() {
             return Err(DataError::EmptyDataset { path: path.into(), what: "[[shapes]]".into() });
         }

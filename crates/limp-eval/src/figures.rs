@@ -27,8 +27,8 @@ pub struct FigureOptions {
     pub view: View,
     /// Most styles and poses in the grid.
     pub grid_max: usize,
-    /// The heat method for decodings (as the targets').
-    pub heat: HeatOptions,
+    /// The heat method for decodings (`None`, the default: the targets', `EvalData::heat`).
+    pub heat: Option<HeatOptions>,
 }
 
 impl Default for FigureOptions {
@@ -39,7 +39,7 @@ impl Default for FigureOptions {
             cell: 160,
             view: View::default(),
             grid_max: 5,
-            heat: limp_data::HeatGeodesicDistances::default().options,
+            heat: None,
         }
     }
 }
@@ -140,7 +140,13 @@ pub fn write_interpolation_figure(
     options: &FigureOptions,
 ) -> Result<PathBuf, EvalError> {
     let (i, j) = pair;
-    let frames = interpolation_sequence(model, data, pair, options.steps, &options.heat)?;
+    let frames = interpolation_sequence(
+        model,
+        data,
+        pair,
+        options.steps,
+        options.heat.as_ref().unwrap_or(&data.heat),
+    )?;
     let name = format!("interpolation-{}-{}", data.shapes[i].name, data.shapes[j].name);
     let ply_dir = out.join(&name);
     create_dir(&ply_dir)?;

@@ -42,6 +42,9 @@ pub struct EvalData {
     pub faces: Vec<[u32; 3]>,
     /// The shapes, in the dataset's order.
     pub shapes: Vec<EvalShape>,
+    /// The heat method of the targets (`dataset.toml`'s `[targets]`): decodings are measured
+    /// with it unless [`EvalOptions::heat`] says otherwise.
+    pub heat: heat_geodesics::HeatOptions,
 }
 
 impl EvalData {
@@ -64,7 +67,7 @@ impl EvalData {
                 geodesic: s.geodesic,
             })
             .collect();
-        Ok(Self { faces: set.faces, shapes })
+        Ok(Self { faces: set.faces, shapes, heat: manifest.target_metric().options })
     }
 
     /// Vertices per shape.
@@ -102,8 +105,8 @@ pub struct EvalOptions {
     pub max_pairs: usize,
     /// At most this many disentanglement pairs.
     pub max_disentanglement_pairs: usize,
-    /// The heat method for decodings: must match the one of the targets.
-    pub heat: heat_geodesics::HeatOptions,
+    /// The heat method for decodings (`None`, the default: the targets', [`EvalData::heat`]).
+    pub heat: Option<heat_geodesics::HeatOptions>,
 }
 
 impl Default for EvalOptions {
@@ -113,7 +116,7 @@ impl Default for EvalOptions {
             alphas: vec![0.25, 0.5, 0.75],
             max_pairs: 24,
             max_disentanglement_pairs: 48,
-            heat: limp_data::HeatGeodesicDistances::default().options,
+            heat: None,
         }
     }
 }
@@ -391,8 +394,9 @@ pub fn evaluate(
     // ---- Interpolation ----------------------------------------------------------------------
     let (all_pairs, used_split, split_note) = interpolation_pairs(data, options.split);
     let pairs = evenly_spaced(&all_pairs, options.max_pairs);
-    let mut solver = HeatGeodesicSolver::new(n, &data.faces, options.heat.clone())
-        .map_err(|e| EvalError::Data { message: format!("the shared faces: {e}") })?;
+    let mut solver =
+        HeatGeodesicSolver::new(n, &data.faces, options.heat.clone().unwrap_or(data.heat.clone()))
+            .map_err(|e| EvalError::Data { message: format!("the shared faces: {e}") })?;
     let mut interpolation = Vec::new();
     let mut distortions = Vec::new();
     let mut failed_decodings = 0;

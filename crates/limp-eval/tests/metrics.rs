@@ -58,7 +58,7 @@ fn family() -> Family {
             });
         }
     }
-    Family { template: mesh.positions, data: EvalData { faces: mesh.faces, shapes } }
+    Family { template: mesh.positions, data: EvalData { faces: mesh.faces, shapes, heat: options } }
 }
 
 /// Encodes a shape of the family as its (style, pose) parameters (found by matching the grid),
@@ -211,6 +211,31 @@ fn endpoints_of_an_exact_model_have_no_interpolation_error() {
     let report =
         evaluate(&mut Oracle { family: &family, mixed: false }, &family.data, &options).unwrap();
     assert!(report.interpolation.iter().all(|s| s.error > 1e-4), "{:?}", report.interpolation);
+}
+
+/// The decodings are measured with the dataset's target metric (`EvalData::heat`, from its
+/// `dataset.toml`) unless the options name another: an exact model scores zero at the endpoints
+/// only when both sides use one definition of the distances.
+#[test]
+fn decodings_are_measured_with_the_metric_of_the_targets() {
+    let mut family = family();
+    let options = EvalOptions { alphas: vec![0.0, 1.0], max_pairs: 3, ..EvalOptions::default() };
+    let worst = |family: &Family, options: &EvalOptions| {
+        let report = evaluate(&mut Oracle { family, mixed: false }, &family.data, options).unwrap();
+        report.interpolation.iter().map(|s| s.error).fold(0.0, f64::max)
+    };
+    assert!(worst(&family, &options) < 1e-6);
+    // Another heat time for the decodings than the targets': the endpoints are off.
+    let coarse = heat_geodesics::HeatOptions {
+        time_step: heat_geodesics::TimeStep::Coefficient(8.0),
+        ..family.data.heat.clone()
+    };
+    let explicit = EvalOptions { heat: Some(coarse.clone()), ..options.clone() };
+    let off = worst(&family, &explicit);
+    assert!(off > 1e-3, "{off}");
+    // The data's metric decides when the options name none.
+    family.data.heat = coarse;
+    assert!((worst(&family, &options) - off).abs() < 1e-12);
 }
 
 /// The oracle's decodings shrunk by 10 %: a reconstruction error that the interpolation error

@@ -3,7 +3,7 @@
 //! heat method and stored there.
 
 use crate::trainer::{TrainError, TrainingSet, TrainingShape};
-use limp_data::{Dataset, HeatGeodesicDistances, LoadOptions, Split};
+use limp_data::{Dataset, LoadOptions, Split};
 use std::path::Path;
 
 /// What [`load_training_set`] did, for the caller to report.
@@ -19,8 +19,9 @@ pub struct LoadReport {
     pub computed: usize,
 }
 
-/// Loads the shapes of `split` from the dataset in `dir`, with their geodesic targets
-/// (all pairs, symmetrized, robust heat method at t = h²).
+/// Loads the shapes of `split` from the dataset in `dir`, with their target matrices (the
+/// metric `dataset.toml` records: by default all-pairs heat geodesics, symmetrized, robust,
+/// t = h²), read from the dataset's cache or computed there.
 ///
 /// Every shape must share the first shape's faces: the decoder's outputs are meshed with them.
 pub fn load_training_set(
@@ -63,33 +64,27 @@ pub fn load_shapes(
             ),
         });
     }
-    let metric = HeatGeodesicDistances::default();
-    let cache = dataset.default_cache();
-    let mut report = LoadReport {
+    let (targets, counts) = dataset.targets(&indices).map_err(data_error)?;
+    let report = LoadReport {
         shapes: indices.len(),
         vertices: dataset.num_vertices(),
-        cached: 0,
-        computed: 0,
+        cached: counts.cached,
+        computed: counts.computed,
     };
-    let mut shapes = Vec::with_capacity(indices.len());
-    for &index in &indices {
-        let entry = &dataset.manifest.shapes[index];
-        let mesh = &dataset.meshes[index];
-        let target = cache
-            .load_or_compute(&entry.name(), &dataset.shape_path(index), mesh, &metric)
-            .map_err(data_error)?;
-        match target.outcome {
-            limp_data::CacheOutcome::Hit => report.cached += 1,
-            _ => report.computed += 1,
-        }
-        shapes.push(TrainingShape {
-            name: entry.name(),
-            style: entry.style.clone(),
-            pose: entry.pose.clone(),
-            positions: mesh.positions.clone(),
-            geodesic: target.values.to_f32(),
-        });
-    }
+    let shapes = indices
+        .iter()
+        .zip(targets)
+        .map(|(&index, target)| {
+            let entry = &dataset.manifest.shapes[index];
+            TrainingShape {
+                name: entry.name(),
+                style: entry.style.clone(),
+                pose: entry.pose.clone(),
+                positions: dataset.meshes[index].positions.clone(),
+                geodesic: target.values.to_f32(),
+            }
+        })
+        .collect();
     let faces = dataset.meshes[indices[0]].faces.clone();
     Ok((TrainingSet { faces, shapes, up_axis: dataset.manifest.up_axis }, report))
 }

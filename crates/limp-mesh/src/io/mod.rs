@@ -70,6 +70,15 @@ impl MeshFormat {
         }
     }
 
+    /// The file extension of the format, lowercase and without the dot (`obj`, `ply`, `off`).
+    pub fn extension(self) -> &'static str {
+        match self {
+            MeshFormat::Obj => "obj",
+            MeshFormat::Ply => "ply",
+            MeshFormat::Off => "off",
+        }
+    }
+
     fn of_path(path: &Path) -> Result<Self, MeshError> {
         Self::from_path(path).ok_or_else(|| MeshError::UnknownFormat { file: path.to_path_buf() })
     }
@@ -233,4 +242,18 @@ fn parse_error(
     reason: impl Into<String>,
 ) -> MeshError {
     MeshError::Parse { file: None, format, location, reason: reason.into() }
+}
+
+#[cfg(test)]
+mod format_tests {
+    use super::MeshFormat;
+
+    #[test]
+    fn a_format_is_named_by_its_own_extension() {
+        for format in [MeshFormat::Obj, MeshFormat::Ply, MeshFormat::Off] {
+            let file = format!("shape.{}", format.extension());
+            assert_eq!(MeshFormat::from_path(&file), Some(format), "{file}");
+            assert_eq!(format.extension(), format.to_string().to_ascii_lowercase());
+        }
+    }
 }
