@@ -47,7 +47,7 @@ pub fn load_shapes(
     dir: &Path,
     split: Option<Split>,
 ) -> Result<(TrainingSet, LoadReport), TrainError> {
-    let data_error = |e: limp_data::DataError| TrainError::Data { message: e.to_string() };
+    let data_error = |source| TrainError::Dataset { source };
     let dataset =
         Dataset::load(dir, &LoadOptions { require_shared_faces: true, ..LoadOptions::default() })
             .map_err(data_error)?;

@@ -86,9 +86,9 @@ impl TrainedModel {
     pub fn open(run_dir: &Path, dataset: Option<&Path>) -> Result<Self, TrainError> {
         let paths = RunPaths { dir: run_dir.to_path_buf() };
         let config = TrainConfig::read(&paths.config())
-            .map_err(|e| TrainError::Config { message: e.to_string() })?;
+            .map_err(|source| TrainError::RunConfig { source })?;
         let mut model = DfdxVae::from_checkpoint(&paths.checkpoint())
-            .map_err(|e| TrainError::Model { message: e.to_string() })?;
+            .map_err(|source| TrainError::Checkpoint { path: paths.checkpoint(), source })?;
         model.set_mode(Mode::Eval);
         let dataset_dir = match dataset {
             Some(dir) => Some(dir.to_path_buf()),
@@ -185,8 +185,7 @@ impl TrainedModel {
         if shapes.is_empty() {
             return Ok(Vec::new());
         }
-        let encoding =
-            self.model.encode(&points).map_err(|e| TrainError::Model { message: e.to_string() })?;
+        let encoding = self.model.encode(&points).map_err(|source| TrainError::Model { source })?;
         Ok(encoding.mean.chunks(encoding.latent).map(<[f32]>::to_vec).collect())
     }
 
@@ -205,8 +204,7 @@ impl TrainedModel {
             return Ok(Vec::new());
         }
         let flat: Vec<f32> = codes.concat();
-        let points =
-            self.model.decode(&flat).map_err(|e| TrainError::Model { message: e.to_string() })?;
+        let points = self.model.decode(&flat).map_err(|source| TrainError::Model { source })?;
         let n = self.num_vertices();
         Ok(points.chunks(n).map(|s| s.iter().map(|p| p.map(f64::from)).collect()).collect())
     }

@@ -2,8 +2,11 @@
 //!
 //! - [`schedule`]: the phased loss schedule (which terms are on, with which weights, for how
 //!   many steps), with the authors' released FAUST schedule as a preset.
-//! - [`config`], [`trainer`], [`data`]: the run's TOML config, the training loop (checkpoints,
-//!   resume, metrics log) and the loading of a dataset split with its geodesic targets.
+//! - [`config`], [`trainer`], [`data`]: the run's TOML config, the training loop (batches,
+//!   losses, checkpoints, resume) and the loading of a dataset split with its targets into a
+//!   [`TrainingSet`] (checked and fingerprinted before training).
+//! - [`run_dir`]: the files of a run directory, the `metrics.jsonl` records ([`StepLog`]).
+//! - [`TrainError`]: why training stopped; each variant keeps its cause as its `source()`.
 //! - [`inference`]: a finished run opened for use ([`TrainedModel`]: encode, decode).
 //!
 //! ```
@@ -21,18 +24,21 @@
 
 pub mod config;
 pub mod data;
+mod error;
 pub mod inference;
 pub mod recipe;
+pub mod run_dir;
 pub mod schedule;
 pub mod trainer;
+mod training_set;
 
 pub use config::{
     AugmentSection, DEFAULT_UP_AXIS, ErrorFormName, LengthUnit, LossSection, Priors, TrainConfig,
 };
 pub use data::{LoadReport, load_shapes, load_training_set};
+pub use error::TrainError;
 pub use inference::{TrainedModel, record_dataset, recorded_dataset, recorded_fingerprint};
 pub use recipe::Recipe;
-pub use trainer::{
-    Silent, Start, StepLog, TrainError, TrainObserver, TrainOutcome, Trainer, TrainingSet,
-    TrainingShape,
-};
+pub use run_dir::{StepLog, TermLog};
+pub use trainer::{Silent, Start, TrainObserver, TrainOutcome, Trainer};
+pub use training_set::{FINGERPRINT_TARGET_STRIDE, TrainingSet, TrainingShape};

@@ -15,13 +15,17 @@
 //! A term that cannot be evaluated on a degenerate decoding is skipped for that step and
 //! counted; too many consecutive bad steps stop the run with the last good checkpoint intact.
 
+pub use crate::TrainError;
+pub use crate::run_dir::{RunPaths, StepLog, TermLog, read_metrics, write_atomic};
+pub use crate::training_set::{FINGERPRINT_TARGET_STRIDE, TrainingSet, TrainingShape};
+
 use crate::config::{LengthUnit, TrainConfig};
 use crate::schedule::{PhaseWeights, Schedule};
 use heat_geodesics::{HeatOptions, TimeStep};
 use limp_data::{PairKind, PairSampler};
 use limp_losses::{
-    DecodedShape, DistanceTarget, HeatGeodesicMetric, HeatGeodesicOptions, LossEvaluator,
-    LossOptions, ShapeTargets, SourceSampling, TermKind, TermRequest,
+    DecodedShape, HeatGeodesicMetric, HeatGeodesicOptions, LossEvaluator, LossOptions,
+    SourceSampling, TermKind, TermRequest,
 };
 use limp_model::{
     AdamConfig, BoxError, DecodedCode, DecodedShapes, DfdxVae, ExternalLossValue, LatentPlan, Mode,
@@ -29,145 +33,11 @@ use limp_model::{
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 use std::fs;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
-
-/// One training shape: its labels, its positions and its precomputed geodesic matrix.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrainingShape {
-    /// The shape's name (its file stem).
-    pub name: String,
-    /// Style label: equal labels mean (near-)isometric shapes.
-    pub style: String,
-    /// Pose label.
-    pub pose: String,
-    /// Vertex positions, `n` entries, in correspondence across shapes.
-    pub positions: Vec<[f64; 3]>,
-    /// `D_g(X)`, `n × n` row-major.
-    pub geodesic: Vec<f32>,
-}
-
-/// The shapes a run trains on, with the connectivity they share.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrainingSet {
-    /// Faces shared by every shape (and by every decoding).
-    pub faces: Vec<[u32; 3]>,
-    /// The shapes.
-    pub shapes: Vec<TrainingShape>,
-    /// The dataset's up axis, when its manifest names one.
-    pub up_axis: Option<usize>,
-}
-
-impl TrainingSet {
-    /// Number of vertices per shape.
-    pub fn num_vertices(&self) -> usize {
-        self.shapes.first().map_or(0, |s| s.positions.len())
-    }
-
-    /// Checks sizes and finiteness, naming the offending shape.
-    pub fn validate(&self) -> Result<(), TrainError> {
-        let bad = |shape: &TrainingShape, reason: String| TrainError::Data {
-            message: format!("shape `{}`: {reason}", shape.name),
-        };
-        if self.shapes.len() < 2 {
-            return Err(TrainError::Data {
-                message: format!("training needs at least 2 shapes, found {}", self.shapes.len()),
-            });
-        }
-        let n = self.num_vertices();
-        for shape in &self.shapes {
-            if shape.positions.len() != n {
-                return Err(bad(
-                    shape,
-                    format!("{} vertices, expected {n}", shape.positions.len()),
-                ));
-            }
-            if shape.geodesic.len() != n * n {
-                return Err(bad(
-                    shape,
-                    format!(
-                        "geodesic matrix has {} entries, expected {}",
-                        shape.geodesic.len(),
-                        n * n
-                    ),
-                ));
-            }
-            if let Some(v) = shape.positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
-                return Err(bad(shape, format!("vertex {v} has a non-finite coordinate")));
-            }
-            if let Some(k) = shape.geodesic.iter().position(|d| !d.is_finite()) {
-                return Err(bad(
-                    shape,
-                    format!("geodesic entry ({}, {}) is not finite", k / n, k % n),
-                ));
-            }
-        }
-        if let Some(f) = self.faces.iter().position(|f| f.iter().any(|&v| v as usize >= n)) {
-            return Err(TrainError::Data { message: format!("face {f} indexes a vertex ≥ {n}") });
-        }
-        Ok(())
-    }
-
-    /// A fingerprint of the training set (16 hex digits, FNV-1a 64): the faces, the up axis, and
-    /// for every shape in order its name, labels, positions and every
-    /// [`FINGERPRINT_TARGET_STRIDE`]-th entry of its geodesic target. A run records it, so that
-    /// `--resume` can tell that the data changed (a dataset of the same vertex count, shapes
-    /// re-prepared, another split, targets of another metric).
-    pub fn fingerprint(&self) -> String {
-        let mut hash = limp_data::checksum::Fnv1a::new();
-        hash.write(&(self.faces.len() as u64).to_le_bytes());
-        for face in &self.faces {
-            for v in face {
-                hash.write(&v.to_le_bytes());
-            }
-        }
-        hash.write(&self.up_axis.map_or(u64::MAX, |a| a as u64).to_le_bytes());
-        for shape in &self.shapes {
-            for label in [&shape.name, &shape.style, &shape.pose] {
-                hash.write(&(label.len() as u64).to_le_bytes());
-                hash.write(label.as_bytes());
-            }
-            for p in &shape.positions {
-                for c in p {
-                    hash.write(&c.to_le_bytes());
-                }
-            }
-            for d in shape.geodesic.iter().step_by(FINGERPRINT_TARGET_STRIDE) {
-                hash.write(&d.to_le_bytes());
-            }
-        }
-        format!("{:016x}", hash.finish())
-    }
-
-    /// The mean geodesic distance between two distinct points of a shape, averaged over the
-    /// shapes (from their target matrices).
-    pub fn mean_geodesic_distance(&self) -> f64 {
-        let n = self.num_vertices();
-        if n < 2 || self.shapes.is_empty() {
-            return 0.0;
-        }
-        let per_shape = |shape: &TrainingShape| {
-            shape.geodesic.iter().map(|&d| f64::from(d)).sum::<f64>() / (n * (n - 1)) as f64
-        };
-        self.shapes.iter().map(per_shape).sum::<f64>() / self.shapes.len() as f64
-    }
-
-    fn targets(&self, index: usize) -> Result<ShapeTargets<'_>, BoxError> {
-        let shape = &self.shapes[index];
-        Ok(ShapeTargets {
-            euclidean: DistanceTarget::euclidean(&shape.positions),
-            geodesic: DistanceTarget::dense_f32(&shape.geodesic, shape.positions.len())?,
-        })
-    }
-}
-
-/// One geodesic target entry in this many enters [`TrainingSet::fingerprint`] (all of them
-/// would hash gigabytes at 2 500 vertices; any change of metric moves most entries).
-pub const FINGERPRINT_TARGET_STRIDE: usize = 61;
 
 /// How [`Trainer::start`] treats the run directory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -180,132 +50,6 @@ pub enum Start {
     /// Continue the run on other data (fine-tuning, a re-prepared dataset): the new data's
     /// fingerprint replaces the recorded one.
     ResumeOnOtherData,
-}
-
-/// Why training stopped with an error. The run directory keeps the last good checkpoint.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum TrainError {
-    /// The data cannot be trained on.
-    #[error("data: {message}")]
-    Data {
-        /// What is wrong, naming the shape.
-        message: String,
-    },
-    /// The config does not fit the data or the run directory.
-    #[error("config: {message}")]
-    Config {
-        /// What is wrong.
-        message: String,
-    },
-    /// Reading or writing the run directory failed.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// `--resume` with data other than the run's: the fingerprints differ.
-    #[error(
-        "the run in {} was trained on other data (fingerprint {recorded}, this data {found}); \
-         resume on the run's own dataset, or say that the data may change",
-        run.display()
-    )]
-    OtherData {
-        /// The run directory.
-        run: PathBuf,
-        /// The fingerprint the run recorded.
-        recorded: String,
-        /// The fingerprint of the data given.
-        found: String,
-    },
-    /// The model failed (construction or checkpoint).
-    #[error("model: {message}")]
-    Model {
-        /// The model crate's message.
-        message: String,
-    },
-    /// The loss ran away from its running median, or the weights became non-finite: the run
-    /// stops without writing them.
-    #[error("training diverged at step {step}: {reason}; {}", match (checkpoint, checkpoint_step) {
-        (Some(path), Some(at)) => format!("the last sound checkpoint is {} (step {at})", path.display()),
-        _ => "no checkpoint was written".to_string(),
-    })]
-    Diverged {
-        /// The step at which it was detected.
-        step: u64,
-        /// What was seen.
-        reason: String,
-        /// The checkpoint on disk, if any (written from finite weights).
-        checkpoint: Option<PathBuf>,
-        /// Its step.
-        checkpoint_step: Option<u64>,
-    },
-    /// Too many consecutive steps had to skip a term or failed.
-    #[error(
-        "stopped at step {step}: {count} consecutive steps skipped a loss term or failed \
-         (last: {last}); {}", match checkpoint {
-            Some(path) => format!("the last good checkpoint is {}", path.display()),
-            None => "no checkpoint was written".to_string(),
-        }
-    )]
-    TooManySkips {
-        /// The step at which training stopped.
-        step: u64,
-        /// The number of consecutive bad steps.
-        count: usize,
-        /// The last reason.
-        last: String,
-        /// The checkpoint left intact, if one was written.
-        checkpoint: Option<PathBuf>,
-    },
-}
-
-/// The value of one loss term in one step.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TermLog {
-    /// The term's name.
-    pub name: String,
-    /// Its unweighted value (mean over the decoded shapes that evaluated it).
-    pub value: f64,
-    /// Its weight in the total.
-    pub weight: f64,
-    /// Decoded shapes that evaluated it.
-    pub evaluated: usize,
-    /// Decoded shapes that had to skip it.
-    pub skipped: usize,
-    /// The norm of its weighted gradient with respect to the decoded positions of the step
-    /// (its share of the pull on the decoder; absent in logs written before it existed).
-    #[serde(default)]
-    pub gradient_norm: f64,
-}
-
-/// One line of `metrics.jsonl`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StepLog {
-    /// Steps done after this one (1 for the first step).
-    pub step: u64,
-    /// Index of the schedule phase.
-    pub phase: usize,
-    /// Name of the schedule phase.
-    pub phase_name: String,
-    /// Total loss, `Σ weight · term + kl_weight · KL`.
-    pub total: f64,
-    /// The KL term (unweighted).
-    pub kl: f64,
-    /// The terms that were on.
-    pub terms: Vec<TermLog>,
-    /// Decoded shapes in this step.
-    pub decoded: usize,
-    /// Wall time of the step, seconds.
-    pub seconds: f64,
-    /// Of which in the loss terms (geodesics included), seconds.
-    pub loss_seconds: f64,
-    /// Of which in the network (encode, decode, backward, Adam), seconds.
-    pub network_seconds: f64,
-    /// Why a term was skipped or the step failed, when it was.
-    pub problem: Option<String>,
 }
 
 /// Receives progress while training (the CLI draws a progress bar from it).
@@ -337,36 +81,6 @@ pub enum TrainOutcome {
         /// Steps done.
         steps: u64,
     },
-}
-
-/// The files of a run directory.
-#[derive(Debug, Clone)]
-pub struct RunPaths {
-    /// The directory.
-    pub dir: PathBuf,
-}
-
-impl RunPaths {
-    /// The checkpoint (weights, model config, optimizer state, step, RNG state).
-    pub fn checkpoint(&self) -> PathBuf {
-        self.dir.join("checkpoint.safetensors")
-    }
-    /// The training config of the run.
-    pub fn config(&self) -> PathBuf {
-        self.dir.join("train.toml")
-    }
-    /// One JSON object per step.
-    pub fn metrics(&self) -> PathBuf {
-        self.dir.join("metrics.jsonl")
-    }
-    /// The first training shape as a mesh: the faces every decoding is meshed with.
-    pub fn template(&self) -> PathBuf {
-        self.dir.join("template.ply")
-    }
-    /// Where the training data came from (`{"dataset": "<absolute path>"}`), when known.
-    pub fn dataset_record(&self) -> PathBuf {
-        self.dir.join("dataset.json")
-    }
 }
 
 /// Mixes a step number into the run seed (SplitMix64 finalizer): independent streams per step.
@@ -478,14 +192,9 @@ impl Trainer {
         let model = if resume {
             let saved = fs::read_to_string(paths.config()).map_err(io(&paths.config()))?;
             let saved = TrainConfig::from_toml(&saved, &paths.config())
-                .map_err(|e| TrainError::Config { message: e.to_string() })?;
+                .map_err(|source| TrainError::RunConfig { source })?;
             if saved != config {
-                return Err(TrainError::Config {
-                    message: format!(
-                        "--resume needs the run's own config, but {} differs from the one given",
-                        paths.config().display()
-                    ),
-                });
+                return Err(TrainError::ConfigChanged { config: paths.config() });
             }
             if start == Start::Resume
                 && let Some(recorded) = crate::inference::recorded_fingerprint(dir)?
@@ -498,7 +207,7 @@ impl Trainer {
                 });
             }
             let model = DfdxVae::from_checkpoint(&paths.checkpoint())
-                .map_err(|e| TrainError::Model { message: e.to_string() })?;
+                .map_err(|source| TrainError::Checkpoint { path: paths.checkpoint(), source })?;
             if model.config() != &model_config {
                 return Err(TrainError::Config {
                     message: format!(
@@ -511,12 +220,7 @@ impl Trainer {
             model
         } else {
             if paths.checkpoint().exists() {
-                return Err(TrainError::Config {
-                    message: format!(
-                        "{} already holds a run; pass --resume to continue it or choose another directory",
-                        dir.display()
-                    ),
-                });
+                return Err(TrainError::RunExists { dir: dir.to_path_buf() });
             }
             fs::create_dir_all(dir).map_err(io(dir))?;
             let o = config.optimizer;
@@ -529,8 +233,8 @@ impl Trainer {
                 },
                 seed: config.seed,
             };
-            let model = DfdxVae::new(model_config, options)
-                .map_err(|e| TrainError::Model { message: e.to_string() })?;
+            let model =
+                DfdxVae::new(model_config, options).map_err(|e| TrainError::Model { source: e })?;
             write_atomic(&paths.config(), config.to_toml().as_bytes())?;
             model
         };
@@ -565,10 +269,10 @@ impl Trainer {
                 symmetrize: true,
             },
         )
-        .map_err(|e| TrainError::Data { message: format!("the shared faces: {e}") })?;
+        .map_err(|source| TrainError::Losses { source })?;
         let options = LossOptions { terms: config.loss.term_options(), ..LossOptions::default() };
         let evaluator = LossEvaluator::new(Box::new(geodesic), options)
-            .map_err(|e| TrainError::Config { message: e.to_string() })?;
+            .map_err(|source| TrainError::Losses { source })?;
 
         let mut probe = pair_sampler(&data, 0);
         let has_isometric_pairs = probe.sample(PairKind::Isometric).is_ok();
@@ -732,7 +436,7 @@ impl Trainer {
                     format!("the weights are no longer finite ({name}[{index}] = {value})"),
                     *checkpoint_step,
                 )),
-            Err(e) => Err(TrainError::Model { message: e.to_string() }),
+            Err(source) => Err(TrainError::Checkpoint { path: self.paths.checkpoint(), source }),
         }
     }
 
@@ -751,7 +455,7 @@ impl Trainer {
     pub fn checkpoint(&self) -> Result<(), TrainError> {
         self.model
             .save_checkpoint(&self.paths.checkpoint())
-            .map_err(|e| TrainError::Model { message: e.to_string() })
+            .map_err(|source| TrainError::Checkpoint { path: self.paths.checkpoint(), source })
     }
 
     fn effective_weights(&self, step: u64) -> (usize, String, PhaseWeights) {
@@ -1130,27 +834,6 @@ fn pair_sampler(data: &TrainingSet, seed: u64) -> PairSampler {
         data.shapes.iter().enumerate().map(|(i, s)| (i, s.style.clone(), s.pose.clone())),
         seed,
     )
-}
-
-/// Writes `bytes` to `path` all or nothing ([`limp_mesh::write_atomic`]: a temporary file
-/// beside it, synced, renamed over it, removed when anything fails).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
-    limp_mesh::write_atomic(path, |file| file.write_all(bytes))
-        .map_err(|source| TrainError::Io { path: path.to_path_buf(), source })
-}
-
-/// Reads every line of a `metrics.jsonl`.
-pub fn read_metrics(path: &Path) -> Result<Vec<StepLog>, TrainError> {
-    let text = fs::read_to_string(path)
-        .map_err(|source| TrainError::Io { path: path.to_path_buf(), source })?;
-    text.lines()
-        .enumerate()
-        .map(|(i, line)| {
-            serde_json::from_str(line).map_err(|e| TrainError::Data {
-                message: format!("{} line {}: {e}", path.display(), i + 1),
-            })
-        })
-        .collect()
 }
 
 #[cfg(test)]

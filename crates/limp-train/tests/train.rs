@@ -174,8 +174,25 @@ fn trains_through_every_phase_and_resumes_bit_for_bit() {
     // Resuming with another config is refused before any step.
     let mut other = config.clone();
     other.seed = 8;
-    let e = Trainer::new(other, data.clone(), &split_dir, true).unwrap_err().to_string();
-    assert!(e.contains("train.toml"), "{e}");
+    let e = Trainer::new(other, data.clone(), &split_dir, true).unwrap_err();
+    assert!(
+        matches!(e, TrainError::ConfigChanged { ref config } if config.ends_with("train.toml")),
+        "{e}"
+    );
+    assert!(!e.to_string().contains("--"), "a library error names no flag: {e}");
+    // A new run where one exists is refused; a saved config that does not parse keeps its
+    // cause (file and key) as the error's source.
+    let e = Trainer::new(config.clone(), data.clone(), &split_dir, false).unwrap_err();
+    assert!(matches!(e, TrainError::RunExists { .. }) && !e.to_string().contains("--"), "{e}");
+    let saved = std::fs::read_to_string(split_dir.join("train.toml")).unwrap();
+    std::fs::write(split_dir.join("train.toml"), format!("{saved}\nunknown_key = 1\n")).unwrap();
+    let e = Trainer::new(config.clone(), data.clone(), &split_dir, true).unwrap_err();
+    let cause = std::error::Error::source(&e).map(ToString::to_string).unwrap_or_default();
+    assert!(
+        matches!(e, TrainError::RunConfig { .. }) && cause.contains("unknown_key"),
+        "{e}: {cause}"
+    );
+    std::fs::write(split_dir.join("train.toml"), saved).unwrap();
 
     // Resuming on other data of the same size is refused, unless the caller says it may be.
     let recorded = limp_train::recorded_fingerprint(&split_dir).unwrap().unwrap();

@@ -84,7 +84,7 @@ pub fn run(args: Args) -> Result<()> {
         (true, false) => Start::Resume,
         (true, true) => Start::ResumeOnOtherData,
     };
-    let mut trainer = Trainer::start(config, data, &args.out, start)?;
+    let mut trainer = Trainer::start(config, data, &args.out, start).map_err(with_flags)?;
     limp_train::record_dataset(&args.out, &args.data)?;
     let stop = Arc::new(AtomicBool::new(false));
     {
@@ -233,4 +233,19 @@ fn summarize(logs: &[StepLog]) -> Summary {
         }));
     }
     Summary { table, json: serde_json::json!({ "phases": json }) }
+}
+
+/// The library's error, with the flag that is the remedy where there is one.
+fn with_flags(error: limp_train::TrainError) -> anyhow::Error {
+    match error {
+        limp_train::TrainError::RunExists { dir } => anyhow::anyhow!(
+            "{} already holds a run; pass --resume to continue it or choose another directory",
+            dir.display()
+        ),
+        limp_train::TrainError::ConfigChanged { config } => anyhow::anyhow!(
+            "--resume needs the run's own config, but {} differs from the one given",
+            config.display()
+        ),
+        other => other.into(),
+    }
 }
