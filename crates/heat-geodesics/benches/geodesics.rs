@@ -1,11 +1,15 @@
 //! Criterion benches of the heat method: all-pairs forward, forward + VJP (plain and robust),
-//! and one source after prefactoring, on meshes of about 1 000, 2 500 and 7 000 vertices.
+//! and one source after prefactoring, on meshes of about 1 000, 2 500 and 7 000 vertices; and the
+//! point-cloud heat method (building the local triangulations, all-pairs forward + VJP) on the
+//! points of the 2 562-vertex icosphere.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use heat_geodesics::{HeatGeodesicSolver, HeatOptions, Sources};
+use heat_geodesics::{
+    HeatGeodesicSolver, HeatOptions, PointCloudHeatSolver, PointCloudOptions, Sources,
+};
 
 fn bench_geodesics(c: &mut Criterion) {
     let mut group = c.benchmark_group("heat_geodesics");
@@ -43,5 +47,25 @@ fn bench_geodesics(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_geodesics);
+fn bench_point_cloud(c: &mut Criterion) {
+    let mut group = c.benchmark_group("point_cloud");
+    group.sample_size(10);
+    let points = common::named_mesh("sphere2562").positions;
+    let n = points.len();
+    group.throughput(Throughput::Elements(n as u64));
+    group.bench_function(BenchmarkId::new("build", n), |b| {
+        b.iter(|| PointCloudHeatSolver::new(&points, PointCloudOptions::default()).unwrap())
+    });
+    let mut solver = PointCloudHeatSolver::new(&points, PointCloudOptions::default()).unwrap();
+    group.throughput(Throughput::Elements((n * n) as u64));
+    group.bench_function(BenchmarkId::new("all_pairs_forward_vjp", n), |b| {
+        b.iter(|| {
+            let (distances, state) = solver.forward(&points, &Sources::All).unwrap();
+            state.vjp(&distances.values).unwrap()
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_geodesics, bench_point_cloud);
 criterion_main!(benches);

@@ -80,6 +80,53 @@ pub enum HeatError {
         /// Number of vertices.
         num_vertices: usize,
     },
+    /// A source point's face is not a face of the mesh.
+    #[error("source point on face {face}: the face is out of range ({num_faces} faces)")]
+    SourceFaceOutOfRange {
+        /// The offending face index.
+        face: u32,
+        /// Number of faces.
+        num_faces: usize,
+    },
+    /// A source point's barycentric coordinates are not all finite.
+    #[error("source point on face {face}: barycentric coordinates {barycentric:?} are not finite")]
+    NonFiniteBarycentric {
+        /// The point's face.
+        face: u32,
+        /// Its coordinates, as given.
+        barycentric: [f64; 3],
+    },
+    /// A source point's barycentric coordinate is negative beyond
+    /// [`crate::BARYCENTRIC_TOLERANCE`]: the point lies outside its face.
+    #[error(
+        "source point on face {face}: barycentric coordinates {barycentric:?} have a negative \
+         entry (the point lies outside its face)"
+    )]
+    NegativeBarycentric {
+        /// The point's face.
+        face: u32,
+        /// Its coordinates, as given.
+        barycentric: [f64; 3],
+    },
+    /// A source point's barycentric coordinates do not sum to one (within
+    /// [`crate::BARYCENTRIC_TOLERANCE`]).
+    #[error(
+        "source point on face {face}: barycentric coordinates {barycentric:?} sum to {sum}, not 1"
+    )]
+    BarycentricSum {
+        /// The point's face.
+        face: u32,
+        /// Its coordinates, as given.
+        barycentric: [f64; 3],
+        /// Their sum.
+        sum: f64,
+    },
+    /// A set of source points is empty: the distance to the nearest of no points is undefined.
+    #[error("source set {set} is empty: a distance needs at least one source point")]
+    EmptySourceSet {
+        /// Index of the set among the sets handed in.
+        set: usize,
+    },
     /// Symmetrization needs one row per vertex, in vertex order.
     #[error("symmetrize needs Sources::All")]
     SymmetrizeNeedsAllSources,

@@ -1,30 +1,101 @@
-//! Differentiable heat-method geodesic distances on triangle meshes: one source, a set of
-//! sources or all pairs, with an exact vector-Jacobian product (VJP) with respect to the
-//! vertex positions, and a robust mode built on the intrinsic Delaunay triangulation.
+//! Differentiable heat-method geodesic distances on triangle meshes: from a vertex, a point
+//! inside a face, the nearest of a set of sources, or all pairs, with an exact
+//! vector-Jacobian product (VJP) with respect to the vertex positions, and a robust mode built
+//! on the intrinsic Delaunay triangulation.
 //!
 //! This is based on: Crane, Weischedel, Wardetzky, "Geodesics in Heat" (ACM TOG 2013) and, for
 //! the robust mode, Sharp, Soliman, Crane, "Navigating Intrinsic Triangulations" (SIGGRAPH
 //! 2019). Everything is a function of edge lengths; positions enter through `ℓ = |x_i − x_j|`.
 //!
-//! For sources E (columns of the identity), with `S` the PSD cotan stiffness, `M` the lumped
-//! mass, `G` the per-face hat gradients and `W = diag(A_f)`:
+//! # One call
+//! ```
+//! use heat_geodesics::{HeatOptions, distance_from};
+//! // A regular octahedron with its poles at ±z (vertices 4 and 5).
+//! let positions = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0],
+//!                  [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
+//! let faces = [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4],
+//!              [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+//! let distances = distance_from(&positions, &faces, 4, &HeatOptions::default())?;
+//! assert_eq!(distances[4], 0.0);                 // zero at the source
+//! assert!(distances[5] > distances[0]);          // the far pole is farthest
+//! # Ok::<(), heat_geodesics::HeatError>(())
+//! ```
+//!
+//! # Many queries on one geometry
+//! The solver is built once per connectivity and factored once per geometry
+//! ([`HeatGeodesicSolver::prefactor`]); every query after that is two triangular solves per
+//! panel of sources, as geometry-central's `HeatMethodDistanceSolver` is used.
+//! ```
+//! use heat_geodesics::{HeatGeodesicSolver, HeatOptions, Sources, SurfacePoint};
+//! # let positions = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0],
+//! #                  [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
+//! # let faces = [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4],
+//! #              [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+//! let mut solver = HeatGeodesicSolver::new(6, &faces, HeatOptions::default())?;
+//! solver.prefactor(&positions)?;                                  // the one factorization
+//! let from_pole = solver.distance_from(4)?;                       // n values
+//! let inside = SurfacePoint::Face { face: 0, barycentric: [0.2, 0.3, 0.5] };
+//! let from_point = solver.distance_from_points(&[inside])?;      // from a point of face 0
+//! let poles = [SurfacePoint::Vertex(4), SurfacePoint::Vertex(5)];
+//! let to_nearer_pole = solver.distance_from_points(&poles)?;     // one field, two sources
+//! let all_pairs = solver.solve(&Sources::All)?;                   // 6 × 6, row = source
+//! assert_eq!(all_pairs.row(4), &from_pole[..]);                 // the same solve
+//! assert!(to_nearer_pole.iter().all(|&d| d < from_pole[5]));      // nothing is a pole apart
+//! # assert!(from_point.iter().all(|d| d.is_finite()));
+//! # Ok::<(), heat_geodesics::HeatError>(())
+//! ```
+//!
+//! # Gradients
+//! [`HeatGeodesicSolver::forward`] (or [`HeatGeodesicSolver::forward_points`]) keeps what
+//! [`HeatState::vjp`] needs to pull a gradient `∂L/∂D` back to the positions:
+//! ```
+//! use heat_geodesics::{HeatGeodesicSolver, HeatOptions, Sources};
+//! # let positions = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0],
+//! #                  [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
+//! # let faces = [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4],
+//! #              [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+//! let mut solver = HeatGeodesicSolver::new(6, &faces, HeatOptions::default())?;
+//! let (distances, state) = solver.forward(&positions, &Sources::All)?;
+//! // Gradient of the sum of all distances with respect to the positions:
+//! let gradient = state.vjp(&vec![1.0; distances.values.len()])?;
+//! assert_eq!(gradient.positions.len(), 6);
+//! # Ok::<(), heat_geodesics::HeatError>(())
+//! ```
+//!
+//! # What it computes
+//! For sources `E` (columns of the identity for vertex sources; a point of a face puts its
+//! barycentric weights on the face's corners, and a set of points is one column holding all
+//! of them), with `S` the PSD cotan stiffness, `M` the lumped mass, `G` the per-face hat
+//! gradients and `W = diag(A_f)`:
 //! 1. heat `U = (M + tS)⁻¹ E` (with [`Boundary::Averaged`], the mean of that and the heat
 //!    with zero boundary values);
 //! 2. `Y_f = Γ_f / sqrt(|Γ_f|² + ε²)`, `Γ = G U`;
 //! 3. `B = −Gᵀ W Y`;
 //! 4. Poisson `Φ = (S + (δ/A) M)⁻¹ B`;
-//! 5. `D_{v,s} = max(Φ_{v,s} − Φ_{s,s}, 0)` for `v` in the component of `s`, `+∞` for `v` in
-//!    another component; optionally `(D + Dᵀ)/2`.
+//! 5. `D_{v,s} = max(Φ_{v,s} − c_s, 0)` for `v` in the component of `s`, `+∞` for `v` in
+//!    another component; optionally `(D + Dᵀ)/2`. For a vertex source `c_s = Φ_{s,s}`; for
+//!    points, `c_s = Σ_j w_j (Φ_{u_j,s} − d_j) / Σ_j w_j` over the points' corners `u_j`
+//!    (weight `w_j`, in-face distance `d_j` from the point), as geometry-central shifts
+//!    ([`HeatGeodesicSolver::solve_points`]).
 //!
 //! # Principal types
-//! - [`HeatGeodesicSolver`]: built once per connectivity; [`HeatGeodesicSolver::distances`],
-//!   [`HeatGeodesicSolver::forward`] (distances + [`HeatState`]), [`HeatGeodesicSolver::prefactor`]
-//!   then [`HeatGeodesicSolver::solve`] for many source sets on one geometry.
-//! - [`HeatState::vjp`]: `∂L/∂D` → [`HeatGradient`] (positions and input edge lengths).
-//! - [`geodesic_distances`]: the one-off function. [`HeatOptions`], [`TimeStep`], [`Boundary`],
-//!   [`Sources`], [`DistanceMatrix`], [`HeatError`].
-//! - [`cholesky`]: the sparse SPD factorization trait and its faer and nalgebra-sparse backends.
-//! - [`zeroed_values`]: the huge-page-advised zeroed buffer the all-pairs matrices use.
+//! - [`HeatGeodesicSolver`]: built once per connectivity; [`HeatGeodesicSolver::prefactor`]
+//!   then [`HeatGeodesicSolver::solve`] ([`Sources`] → [`DistanceMatrix`]),
+//!   [`HeatGeodesicSolver::distance_from`], [`HeatGeodesicSolver::distance_from_points`] and
+//!   [`HeatGeodesicSolver::solve_points`] for many queries on one geometry;
+//!   [`HeatGeodesicSolver::distances`], [`HeatGeodesicSolver::forward`] and
+//!   [`HeatGeodesicSolver::forward_points`] (distances + [`HeatState`]) factor and solve.
+//! - [`HeatState::vjp`]: `∂L/∂D` → [`HeatGradient`] (positions and input edge lengths);
+//!   [`gradient_buffer`] allocates a large `∂L/∂D` with huge-page advice.
+//! - One-off functions: [`distance_from`], [`distance_from_points`], [`geodesic_distances`].
+//! - [`SurfacePoint`]: a vertex or a point of a face (barycentric coordinates).
+//! - [`Positions`]: `f64` or `f32` triples (and nalgebra types with the `nalgebra` feature).
+//! - [`HeatOptions`] (with [`TimeStep`], [`Boundary`], [`CholeskyBackend`]), [`HeatError`].
+//! - [`PointCloudHeatSolver`]: the heat method on a point cloud without faces, through the
+//!   union of the local Delaunay triangulations of the `k` nearest neighbours (Sharp & Crane
+//!   2020), fixed from reference positions; [`PointCloudHeatSolver::forward`] then
+//!   [`PointCloudState::vjp`] (`∂L/∂points`), [`point_cloud_distances`] the one-off function;
+//!   [`PointCloudOptions`], [`PointCloudError`].
 //!
 //! # Meshes and what the distances are on them
 //! - **Orientation**: neighbouring faces must traverse their shared edge in opposite
@@ -43,7 +114,8 @@
 //!   boundary or obtuse triangles (on a flat lattice of 163° angles, 8 % of all pairs in
 //!   plain mode, down to −2.2 where the distance is 15; a few pairs in robust mode, next to
 //!   obtuse angles opposite boundary edges, which no flip removes); such entries are clamped
-//!   at `0`, and nothing else changes. The source itself is always exactly `0`.
+//!   at `0`, and nothing else changes. A vertex source itself is always exactly `0` (for
+//!   points inside faces and sets of sources, see [`HeatGeodesicSolver::solve_points`]).
 //! - **Boundaries**: by default the heat step has Neumann (natural) boundary conditions;
 //!   [`Boundary::Averaged`] averages it with the zero-Dirichlet heat as Crane et al. recommend
 //!   (§3.2.4), which is more accurate near the boundary. Closed meshes are unaffected by the
@@ -65,23 +137,11 @@
 //! 2-core machine, all pairs of a 2 562-vertex mesh take about 65 ms forward and 175 ms
 //! forward + VJP.
 //!
-//! # Example
-//! ```
-//! use heat_geodesics::{HeatGeodesicSolver, HeatOptions, Sources};
-//! // A regular octahedron with its poles at ±z (vertices 4 and 5).
-//! let positions = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0],
-//!                  [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
-//! let faces = [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4],
-//!              [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
-//! let mut solver = HeatGeodesicSolver::new(6, &faces, HeatOptions::default())?;
-//! let (distances, state) = solver.forward(&positions, &Sources::All)?;
-//! assert_eq!(distances.get(4, 4), 0.0);                     // zero at the source
-//! assert!(distances.get(4, 5) > distances.get(4, 0));       // the far pole is farthest
-//! // Gradient of the sum of all distances with respect to the positions:
-//! let gradient = state.vjp(&vec![1.0; distances.values.len()])?;
-//! assert_eq!(gradient.positions.len(), 6);
-//! # Ok::<(), heat_geodesics::HeatError>(())
-//! ```
+//! # Features
+//! - `nalgebra` (off by default): [`Positions`] for slices and vectors of `nalgebra::Point3`
+//!   and `Vector3` (`f64` or `f32`) and for `Matrix3xX` (the `f64` matrix is borrowed without
+//!   a copy). There is no ndarray interop; an `(n, 3)` array in standard layout is
+//!   `as_slice()` away from `&[f64]`, whose `as_chunks::<3>()` is `&[[f64; 3]]`.
 //!
 //! # Current state / limitations
 //! - Distances are the heat method's approximation (about 1 % mean error on a 2 562-vertex
@@ -96,21 +156,48 @@
 //!   [`HeatError::OutOfMemory`] rather than aborting the process.
 //! - No intrinsic mollification yet: a mesh with near-zero-area faces is rejected or badly
 //!   conditioned rather than repaired.
+//! - Source points: the heat of a point of a face goes to the input face's corners and its
+//!   in-face distances `d_j` are measured in the input face, also in robust mode (where the
+//!   intrinsic triangulation has the same vertices but may have flipped that face); on the
+//!   unit icosphere (n = 2 562) points inside faces have a mean relative error of 0.5 %. The
+//!   barycentric coordinates are constants for the VJP (no gradient with respect to them).
+//! - Several sources in one field: the shift makes the mean of `Φ − d` over the sources zero
+//!   (geometry-central's choice), not the minimum, so a source whose `Φ` is below that mean is
+//!   clamped at `0` with a small neighbourhood and one above it keeps a small positive value
+//!   (0.0009 on the unit icosphere, `h` = 0.075). The field is within 1.6 % (mean) of the
+//!   minimum of the single-source fields there, rounding off the crease where they meet.
+//! - Point clouds: the local triangulations are used as a soup, without the intrinsic tufted
+//!   cover and flips of geometry-central (about 1.0 % on an icosphere's points, 1.5 % on
+//!   jittered ones); their VJP holds the neighbourhoods fixed.
 #![deny(missing_docs)]
 
-pub mod cholesky;
+// The sparse Cholesky backends are internal: a caller picks one through
+// `HeatOptions::backend` (`CholeskyBackend`, re-exported below) and never calls them.
+mod cholesky;
 mod connectivity;
 mod error;
 mod faces;
 mod memory;
 mod operators;
 mod options;
+mod point_cloud;
+mod positions;
 mod solver;
+mod sources;
 
+pub use cholesky::{CholeskyBackend, FactorizationError};
 pub use error::{HeatError, HeatSystem};
-pub use memory::zeroed_values;
+pub use memory::gradient_buffer;
 pub use options::{Boundary, DistanceMatrix, HeatGradient, HeatOptions, Sources, TimeStep};
-pub use solver::{HeatGeodesicSolver, HeatState, geodesic_distances};
+pub use point_cloud::{
+    PointCloudError, PointCloudHeatSolver, PointCloudOptions, PointCloudState,
+    point_cloud_distances,
+};
+pub use positions::Positions;
+pub use solver::{
+    HeatGeodesicSolver, HeatState, distance_from, distance_from_points, geodesic_distances,
+};
+pub use sources::{BARYCENTRIC_TOLERANCE, SurfacePoint};
 
 /// The README's example, compiled and run as a doc test.
 #[cfg(doctest)]

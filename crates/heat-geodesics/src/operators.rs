@@ -166,6 +166,9 @@ pub(crate) struct Operators {
     pub num_vertices: usize,
     /// `#E` of the input (unchanged by flips).
     pub num_input_edges: usize,
+    /// The input edge lengths (of [`EdgeTopology::edges`]): the in-face distances of source
+    /// points are measured on the input faces.
+    pub input_edge_lengths: Vec<f64>,
     /// Faces, face edges and corner lengths of the triangulation the operators are built on.
     pub face_edges: Vec<[u32; 3]>,
     pub corner_lengths: Vec<[f64; 3]>,
@@ -282,6 +285,7 @@ impl Operators {
         Ok(Self {
             num_vertices,
             num_input_edges: topology.num_edges(),
+            input_edge_lengths: edge_lengths.to_vec(),
             face_edges,
             corner_lengths,
             delaunay,

@@ -106,7 +106,11 @@ impl HeatOptions {
     }
 }
 
-/// Which vertices distances are measured from.
+/// Which vertices distances are measured from, one row of distances per source vertex.
+///
+/// Points inside faces and the distance to the nearest of a set of sources are
+/// [`crate::SurfacePoint`]s, taken by [`crate::HeatGeodesicSolver::distance_from_points`],
+/// [`crate::HeatGeodesicSolver::solve_points`] and [`crate::HeatGeodesicSolver::forward_points`].
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Sources {
     /// Every vertex, in order: the all-pairs matrix.

@@ -14,6 +14,8 @@ use crate::faces::{
 use crate::memory::try_zeroed_values;
 use crate::operators::Operators;
 use crate::options::{Boundary, DistanceMatrix, HeatGradient, HeatOptions, Sources};
+use crate::positions::Positions;
+use crate::sources::{Columns, Corner, Shift, SurfacePoint, column_shifts, shift_of};
 use mesh_calculus::{EdgeTopology, edge_lengths, edge_lengths_vjp};
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -79,20 +81,44 @@ impl HeatGeodesicSolver {
             Boundary::Neumann => None,
             Boundary::Averaged => boundary_vertices(num_vertices, &topology).map(Arc::from),
         };
-        let pool = match options.threads {
-            0 => None,
-            threads => Some(Arc::new(
-                rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| {
-                    HeatError::InvalidOption { name: "threads", reason: e.to_string() }
-                })?,
-            )),
-        };
+        let pool = worker_pool(options.threads)?;
         Ok(Self {
             num_vertices,
             faces: faces.to_vec(),
             topology: Arc::new(topology),
             components,
             boundary,
+            options,
+            pool,
+            recycled: Arc::default(),
+            current: None,
+        })
+    }
+
+    /// A solver on a triangle soup that [`HeatGeodesicSolver::new`] refuses: the union of the
+    /// local triangulations of a point cloud ([`crate::PointCloudHeatSolver`]), whose edges
+    /// may have any number of faces, whose triangles may repeat and which has no orientation.
+    /// Every vertex must be in a face. `topology` must index the soup's edges (`edges`,
+    /// `face_edges`); its `edge_faces` is not read, since plain mode with
+    /// [`Boundary::Neumann`] (which the options must be) needs nothing but edge lengths and
+    /// face edges.
+    pub(crate) fn from_triangle_soup(
+        num_vertices: usize,
+        faces: Vec<[u32; 3]>,
+        topology: EdgeTopology,
+        options: HeatOptions,
+    ) -> Result<Self, HeatError> {
+        debug_assert!(!options.robust && options.boundary == Boundary::Neumann, "{options:?}");
+        debug_assert_eq!(topology.face_edges.len(), faces.len(), "the topology is the soup's");
+        options.validate()?;
+        let components = vertex_components(num_vertices, &faces).map(Arc::from);
+        let pool = worker_pool(options.threads)?;
+        Ok(Self {
+            num_vertices,
+            faces,
+            topology: Arc::new(topology),
+            components,
+            boundary: None,
             options,
             pool,
             recycled: Arc::default(),
@@ -126,13 +152,21 @@ impl HeatGeodesicSolver {
     }
 
     /// Builds the operators of `positions` and factors them (reusing the symbolic analysis when
-    /// the operators' pattern is unchanged), so that [`HeatGeodesicSolver::solve`] can follow.
+    /// the operators' pattern is unchanged), so that [`HeatGeodesicSolver::solve`],
+    /// [`HeatGeodesicSolver::distance_from`] and the other queries can follow, as many times
+    /// as wanted, without another factorization.
+    ///
+    /// `positions` are `f64` or `f32` triples (or nalgebra values, see [`Positions`]).
     ///
     /// # Errors
     /// [`HeatError::PositionCountMismatch`], [`HeatError::NonFinitePosition`],
     /// [`HeatError::DegenerateFace`], [`HeatError::IntrinsicDelaunay`],
     /// [`HeatError::Factorization`].
-    pub fn prefactor(&mut self, positions: &[[f64; 3]]) -> Result<(), HeatError> {
+    pub fn prefactor<P: Positions + ?Sized>(&mut self, positions: &P) -> Result<(), HeatError> {
+        self.prefactor_f64(&positions.to_f64_positions())
+    }
+
+    fn prefactor_f64(&mut self, positions: &[[f64; 3]]) -> Result<(), HeatError> {
         let num_vertices = self.num_vertices();
         if positions.len() != num_vertices {
             return Err(HeatError::PositionCountMismatch {
@@ -172,20 +206,89 @@ impl HeatGeodesicSolver {
     pub fn solve(&self, sources: &Sources) -> Result<DistanceMatrix, HeatError> {
         self.check_symmetrize(sources)?;
         let operators = self.current.as_ref().ok_or(HeatError::NotPrefactored)?;
-        let sources = sources.resolve(operators.num_vertices)?;
-        let order = processing_order(&operators.pattern.inverse, &sources);
+        let columns = Columns::from_sources(sources, operators.num_vertices)?;
+        let values = self.solve_columns(operators, &columns)?;
+        Ok(DistanceMatrix {
+            sources: columns.into_vertices(),
+            num_vertices: operators.num_vertices,
+            values,
+        })
+    }
+
+    /// The distance from `vertex` to every vertex, with the operators of the last
+    /// [`HeatGeodesicSolver::prefactor`] call: `Φ − Φ_vertex` (clamped at `0`, `+∞` in other
+    /// components), the row of [`HeatGeodesicSolver::solve`] for `Sources::Vertices(vec![vertex])`.
+    ///
+    /// # Errors
+    /// As [`HeatGeodesicSolver::solve`] ([`HeatError::SymmetrizeNeedsAllSources`] with
+    /// `symmetrize`).
+    pub fn distance_from(&self, vertex: u32) -> Result<Vec<f64>, HeatError> {
+        Ok(self.solve(&Sources::Vertices(vec![vertex]))?.values)
+    }
+
+    /// The distance from the nearest of `points` to every vertex, with the operators of the
+    /// last [`HeatGeodesicSolver::prefactor`] call; one point gives the distance from that
+    /// point. One heat solve with every point's heat in one right-hand side, then one Poisson
+    /// solve, shifted as geometry-central does (see [`HeatGeodesicSolver::solve_points`]).
+    ///
+    /// # Errors
+    /// [`HeatError::EmptySourceSet`] for no points, those of
+    /// [`HeatGeodesicSolver::solve_points`].
+    pub fn distance_from_points(&self, points: &[SurfacePoint]) -> Result<Vec<f64>, HeatError> {
+        self.solve_points(&[points])
+    }
+
+    /// Distances from sets of points on the surface, one row per set (row-major,
+    /// `sets.len() × n`): row `r` is the distance to the nearest point of `sets[r]`, with the
+    /// operators of the last [`HeatGeodesicSolver::prefactor`] call.
+    ///
+    /// Each row is one heat solve whose right-hand side holds every point of the set (a vertex
+    /// puts `1` on itself, a face point its barycentric weights on the face's corners), then a
+    /// Poisson solve for `Φ`, shifted by the constant `c = Σ_j w_j (Φ_{u_j} − d_j) / Σ_j w_j`
+    /// over the sets' corners `j` (vertex `u_j`, weight `w_j`, `d_j` the distance in the face
+    /// from the point to `u_j`, `0` for a vertex point), as geometry-central's
+    /// `HeatMethodDistanceSolver::computeDistance` does. So a single vertex gives `Φ − Φ_s`, a
+    /// single face point matches the exact distances to its face's corners on average, and
+    /// for several points the mean of `Φ` over them (less their `d_j`) becomes `0`: a point
+    /// whose value falls below that mean is clamped at `0` with its neighbourhood, one above
+    /// it keeps a small positive value. On a mesh with several components, each component a
+    /// set touches gets its own `c` from its own points, and the others are `+∞`.
+    ///
+    /// # Errors
+    /// [`HeatError::NotPrefactored`], [`HeatError::SymmetrizeNeedsAllSources`] with
+    /// `symmetrize`, [`HeatError::EmptySourceSet`], [`HeatError::SourceOutOfRange`],
+    /// [`HeatError::SourceFaceOutOfRange`], [`HeatError::NonFiniteBarycentric`],
+    /// [`HeatError::NegativeBarycentric`], [`HeatError::BarycentricSum`],
+    /// [`HeatError::OutOfMemory`].
+    pub fn solve_points<S: AsRef<[SurfacePoint]>>(
+        &self,
+        sets: &[S],
+    ) -> Result<Vec<f64>, HeatError> {
+        self.check_points()?;
+        let mut columns = Columns::from_point_sets(sets, self.num_vertices, &self.faces)?;
+        let operators = self.current.as_ref().ok_or(HeatError::NotPrefactored)?;
+        columns.measure(&self.topology.face_edges, &operators.input_edge_lengths);
+        self.solve_columns(operators, &columns)
+    }
+
+    fn solve_columns(
+        &self,
+        operators: &Operators,
+        columns: &Columns,
+    ) -> Result<Vec<f64>, HeatError> {
+        let order = processing_order(&operators.pattern.inverse, columns);
         let pool = self.pool.as_deref();
         let components = self.components.as_deref();
-        let (distances, _, _) =
-            run_forward(operators, &self.options, pool, components, sources, &order, None)?;
-        Ok(distances)
+        let (values, _, _) =
+            run_forward(operators, &self.options, pool, components, columns, &order, None)?;
+        Ok(values)
     }
 
     /// Distances from `sources` on the mesh with these positions: non-negative, and
     /// `f64::INFINITY` between components ([`DistanceMatrix`]).
-    pub fn distances(
+    pub fn distances<P: Positions + ?Sized>(
         &mut self,
-        positions: &[[f64; 3]],
+        positions: &P,
         sources: &Sources,
     ) -> Result<DistanceMatrix, HeatError> {
         self.check_symmetrize(sources)?;
@@ -195,16 +298,49 @@ impl HeatGeodesicSolver {
 
     /// Distances (as [`HeatGeodesicSolver::distances`]) and the state needed for their
     /// vector-Jacobian product.
-    pub fn forward(
+    pub fn forward<P: Positions + ?Sized>(
         &mut self,
-        positions: &[[f64; 3]],
+        positions: &P,
         sources: &Sources,
     ) -> Result<(DistanceMatrix, HeatState), HeatError> {
         self.check_symmetrize(sources)?;
-        self.prefactor(positions)?;
+        let columns = Columns::from_sources(sources, self.num_vertices)?;
+        let (values, state) = self.forward_columns(&positions.to_f64_positions(), columns)?;
+        let distances = DistanceMatrix {
+            sources: state.columns.vertices().to_vec(),
+            num_vertices: self.num_vertices,
+            values,
+        };
+        Ok((distances, state))
+    }
+
+    /// Distances from sets of points (as [`HeatGeodesicSolver::solve_points`], row-major
+    /// `sets.len() × n`) on the mesh with these positions, and the state for their
+    /// vector-Jacobian product. The product includes the dependence of the shift on the
+    /// positions (through the in-face distances `d_j`); the points' barycentric coordinates
+    /// are constants.
+    ///
+    /// # Errors
+    /// Those of [`HeatGeodesicSolver::prefactor`] and [`HeatGeodesicSolver::solve_points`].
+    pub fn forward_points<P: Positions + ?Sized, S: AsRef<[SurfacePoint]>>(
+        &mut self,
+        positions: &P,
+        sets: &[S],
+    ) -> Result<(Vec<f64>, HeatState), HeatError> {
+        self.check_points()?;
+        let columns = Columns::from_point_sets(sets, self.num_vertices, &self.faces)?;
+        self.forward_columns(&positions.to_f64_positions(), columns)
+    }
+
+    fn forward_columns(
+        &mut self,
+        positions: &[[f64; 3]],
+        mut columns: Columns,
+    ) -> Result<(Vec<f64>, HeatState), HeatError> {
+        self.prefactor_f64(positions)?;
         let operators = Arc::clone(self.current.as_ref().expect("prefactor succeeded"));
-        let resolved = sources.resolve(operators.num_vertices)?;
-        let order = processing_order(&operators.pattern.inverse, &resolved);
+        columns.measure(&self.topology.face_edges, &operators.input_edge_lengths);
+        let order = processing_order(&operators.pattern.inverse, &columns);
         let kept = Panels {
             heat: self.recycled.take(),
             dirichlet: if operators.pattern.dirichlet.is_some() {
@@ -216,15 +352,8 @@ impl HeatGeodesicSolver {
         };
         let pool = self.pool.as_deref();
         let components = self.components.as_deref();
-        let (distances, stored, clamped) = run_forward(
-            &operators,
-            &self.options,
-            pool,
-            components,
-            resolved.clone(),
-            &order,
-            Some(kept),
-        )?;
+        let (values, stored, clamped) =
+            run_forward(&operators, &self.options, pool, components, &columns, &order, Some(kept))?;
         let Panels { heat, dirichlet, poisson } = stored.expect("forward keeps the panels");
         let state = HeatState {
             operators,
@@ -234,14 +363,14 @@ impl HeatGeodesicSolver {
             options: self.options.clone(),
             pool: self.pool.clone(),
             recycled: Arc::clone(&self.recycled),
-            sources: resolved,
+            columns,
             order,
             clamped,
             heat,
             dirichlet,
             poisson,
         };
-        Ok((distances, state))
+        Ok((values, state))
     }
 
     fn check_symmetrize(&self, sources: &Sources) -> Result<(), HeatError> {
@@ -250,18 +379,79 @@ impl HeatGeodesicSolver {
         }
         Ok(())
     }
+
+    /// Point sources give no square matrix to symmetrize.
+    fn check_points(&self) -> Result<(), HeatError> {
+        if self.options.symmetrize {
+            return Err(HeatError::SymmetrizeNeedsAllSources);
+        }
+        Ok(())
+    }
+}
+
+/// The pool of `threads` workers for the column panels; `None` (rayon's global pool) for `0`.
+fn worker_pool(threads: usize) -> Result<Option<Arc<rayon::ThreadPool>>, HeatError> {
+    match threads {
+        0 => Ok(None),
+        threads => rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map(|pool| Some(Arc::new(pool)))
+            .map_err(|e| HeatError::InvalidOption { name: "threads", reason: e.to_string() }),
+    }
 }
 
 /// One-off distances: builds a [`HeatGeodesicSolver`], factors, solves. The distances are
 /// non-negative, and `f64::INFINITY` between vertices of different components
-/// ([`DistanceMatrix`]).
-pub fn geodesic_distances(
-    positions: &[[f64; 3]],
+/// ([`DistanceMatrix`]). For many source sets on one geometry, build the solver once and
+/// call [`HeatGeodesicSolver::prefactor`] then [`HeatGeodesicSolver::solve`].
+pub fn geodesic_distances<P: Positions + ?Sized>(
+    positions: &P,
     faces: &[[u32; 3]],
     sources: &Sources,
     options: &HeatOptions,
 ) -> Result<DistanceMatrix, HeatError> {
-    HeatGeodesicSolver::new(positions.len(), faces, options.clone())?.distances(positions, sources)
+    let positions = positions.to_f64_positions();
+    HeatGeodesicSolver::new(positions.len(), faces, options.clone())?
+        .distances(&*positions, sources)
+}
+
+/// One-off distance from `vertex` to every vertex of the mesh (`n` values; `0` at `vertex`,
+/// `+∞` in other components): builds a [`HeatGeodesicSolver`], factors, solves one source.
+/// For many queries on one geometry, use [`HeatGeodesicSolver::prefactor`] and then
+/// [`HeatGeodesicSolver::distance_from`].
+///
+/// # Errors
+/// Those of [`HeatGeodesicSolver::new`], [`HeatGeodesicSolver::prefactor`] and
+/// [`HeatGeodesicSolver::solve`].
+pub fn distance_from<P: Positions + ?Sized>(
+    positions: &P,
+    faces: &[[u32; 3]],
+    vertex: u32,
+    options: &HeatOptions,
+) -> Result<Vec<f64>, HeatError> {
+    let positions = positions.to_f64_positions();
+    let mut solver = HeatGeodesicSolver::new(positions.len(), faces, options.clone())?;
+    solver.prefactor(&*positions)?;
+    solver.distance_from(vertex)
+}
+
+/// One-off distance from the nearest of `points` (vertices or points inside faces) to every
+/// vertex of the mesh: [`HeatGeodesicSolver::distance_from_points`] on a new solver.
+///
+/// # Errors
+/// Those of [`HeatGeodesicSolver::new`], [`HeatGeodesicSolver::prefactor`] and
+/// [`HeatGeodesicSolver::solve_points`].
+pub fn distance_from_points<P: Positions + ?Sized>(
+    positions: &P,
+    faces: &[[u32; 3]],
+    points: &[SurfacePoint],
+    options: &HeatOptions,
+) -> Result<Vec<f64>, HeatError> {
+    let positions = positions.to_f64_positions();
+    let mut solver = HeatGeodesicSolver::new(positions.len(), faces, options.clone())?;
+    solver.prefactor(&*positions)?;
+    solver.distance_from_points(points)
 }
 
 /// Everything the backward pass needs from one forward pass: the operators (shared with the
@@ -278,7 +468,8 @@ pub struct HeatState {
     options: HeatOptions,
     pool: Option<Arc<rayon::ThreadPool>>,
     recycled: Arc<RecycledPanels>,
-    sources: Vec<u32>,
+    /// The rows: their heat sources and shifts.
+    columns: Columns,
     /// The panels' order of the sources ([`processing_order`]).
     order: Vec<usize>,
     /// For each source in the panels' order, whether its row has a distance clamped at zero.
@@ -342,12 +533,15 @@ fn install<R: Send>(pool: Option<&rayon::ThreadPool>, work: impl FnOnce() -> R +
     }
 }
 
-/// The order in which the panels take the sources, `order[position] = index into sources`:
-/// by the sources' rows in the factorizations' order, so that the sources of one panel sit in
-/// neighbouring rows and the sparse heat solve reaches few columns of the factor for them.
-fn processing_order(inverse: &[usize], sources: &[u32]) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..sources.len()).collect();
-    order.sort_by_key(|&i| inverse[sources[i] as usize]);
+/// The order in which the panels take the columns, `order[position] = index into columns`:
+/// by the columns' first source rows in the factorizations' order, so that the sources of one
+/// panel sit in neighbouring rows and the sparse heat solve reaches few columns of the factor
+/// for them.
+fn processing_order(inverse: &[usize], columns: &Columns) -> Vec<usize> {
+    let first_row =
+        |c: usize| columns.column(c).iter().map(|corner| inverse[corner.vertex as usize]).min();
+    let mut order: Vec<usize> = (0..columns.len()).collect();
+    order.sort_by_key(|&c| first_row(c));
     order
 }
 
@@ -416,23 +610,24 @@ struct Panels {
     poisson: LaneBuffer,
 }
 
-/// What one forward pass returns: the distances, the panels when asked to keep them, and for
-/// each source in the panels' order whether a distance of its row was clamped at zero.
-type ForwardResult = (DistanceMatrix, Option<Panels>, Vec<bool>);
+/// What one forward pass returns: the distances (row-major, one row per column), the panels
+/// when asked to keep them, and for each column in the panels' order whether a distance of its
+/// row was clamped at zero.
+type ForwardResult = (Vec<f64>, Option<Panels>, Vec<bool>);
 
-/// Forward over all panels, which take the sources in `order` ([`processing_order`]); with
+/// Forward over all panels, which take the columns in `order` ([`processing_order`]); with
 /// `keep` (buffers to reuse, any contents), also returns the panels in them.
 fn run_forward(
     operators: &Operators,
     options: &HeatOptions,
     pool: Option<&rayon::ThreadPool>,
     components: Option<&[u32]>,
-    sources: Vec<u32>,
+    columns: &Columns,
     order: &[usize],
     keep: Option<Panels>,
 ) -> Result<ForwardResult, HeatError> {
     let n = operators.num_vertices;
-    let k = sources.len();
+    let k = columns.len();
     let out_of_memory = |what, len: usize, element: usize| HeatError::OutOfMemory {
         what,
         bytes: len as u64 * element as u64,
@@ -441,22 +636,22 @@ fn run_forward(
         try_zeroed_values(n * k).ok_or_else(|| out_of_memory("distances", n * k, 8))?;
     if k == 0 {
         let empty = keep.map(|_| Panels::default());
-        return Ok((DistanceMatrix { sources, num_vertices: n, values }, empty, Vec::new()));
+        return Ok((values, empty, Vec::new()));
     }
-    let (columns, blocks) = panel_shape(options, k);
+    let (panel_columns, blocks) = panel_shape(options, k);
     let panel_len = n * blocks;
     // The Dirichlet heat and the mean heat need panels only with a Dirichlet system.
     let dirichlet_len = if operators.pattern.dirichlet.is_some() { panel_len } else { 0 };
-    let num_panels = k.div_ceil(columns);
-    let ordered_sources: Vec<u32> = order.iter().map(|&i| sources[i]).collect();
+    let num_panels = k.div_ceil(panel_columns);
     // The distance rows in the panels' order (disjoint borrows of `values`).
     let mut rows: Vec<Option<&mut [f64]>> = values.chunks_mut(n).map(Some).collect();
     let mut ordered_rows: Vec<&mut [f64]> =
         order.iter().map(|&i| rows[i].take().expect("the order is a permutation")).collect();
     let mut clamped = vec![false; k];
     let run_panel = |panel: usize, buffers: PanelBuffers<'_, '_>, mean: &mut [Lane]| {
-        let panel_sources = &ordered_sources[panel * columns..(panel * columns + columns).min(k)];
-        forward_panel(operators, options.epsilon, components, blocks, panel_sources, buffers, mean)
+        let range = panel * panel_columns..(panel * panel_columns + panel_columns).min(k);
+        let sources: Vec<&[Corner]> = order[range].iter().map(|&c| columns.column(c)).collect();
+        forward_panel(operators, options.epsilon, components, blocks, &sources, buffers, mean)
     };
     let stored = install(pool, || -> Result<Option<Panels>, HeatError> {
         if let Some(mut panels) = keep {
@@ -478,7 +673,7 @@ fn run_forward(
                 .chunks_mut(panel_len)
                 .zip(dirichlet)
                 .zip(panels.poisson.chunks_mut(panel_len))
-                .zip(ordered_rows.chunks_mut(columns).zip(clamped.chunks_mut(columns)))
+                .zip(ordered_rows.chunks_mut(panel_columns).zip(clamped.chunks_mut(panel_columns)))
                 .enumerate();
             on_workers(
                 work,
@@ -491,7 +686,10 @@ fn run_forward(
             Ok(Some(panels))
         } else {
             on_workers(
-                ordered_rows.chunks_mut(columns).zip(clamped.chunks_mut(columns)).enumerate(),
+                ordered_rows
+                    .chunks_mut(panel_columns)
+                    .zip(clamped.chunks_mut(panel_columns))
+                    .enumerate(),
                 || {
                     let panel = || LaneBuffer::zeros(panel_len);
                     let dirichlet = || LaneBuffer::zeros(dirichlet_len);
@@ -509,7 +707,7 @@ fn run_forward(
     if options.symmetrize {
         symmetrize_in_place(&mut values, n);
     }
-    Ok((DistanceMatrix { sources, num_vertices: n, values }, stored, clamped))
+    Ok((values, stored, clamped))
 }
 
 /// The buffers of one panel of the forward pass.
@@ -526,14 +724,15 @@ struct PanelBuffers<'a, 'r> {
     clamped: &'a mut [bool],
 }
 
-/// The heat method for the sources of one panel; `buffers.out` receives their distance rows.
-/// `mean` is scratch for the mean heat (empty without a Dirichlet system).
+/// The heat method for the columns of one panel (each given by its source corners);
+/// `buffers.out` receives their distance rows. `mean` is scratch for the mean heat (empty
+/// without a Dirichlet system).
 fn forward_panel(
     operators: &Operators,
     epsilon: f64,
     components: Option<&[u32]>,
     blocks: usize,
-    sources: &[u32],
+    sources: &[&[Corner]],
     buffers: PanelBuffers<'_, '_>,
     mean: &mut [Lane],
 ) -> Result<(), HeatError> {
@@ -541,13 +740,18 @@ fn forward_panel(
     let width = blocks * LANES;
     // Panels hold vertex v in row inverse[v], the factorizations' own order.
     let inverse = &operators.pattern.inverse;
-    // === Solve heat: U = H⁻¹ E, E = the sources' columns of the identity.
-    // E is zero outside the sources' rows: the forward substitution reaches few columns.
+    // === Solve heat: U = H⁻¹ E, E = the sources' weights (a vertex source is a column of the
+    // identity). E is zero outside the sources' rows: the forward substitution reaches few
+    // columns.
     heat.fill([0.0; LANES]);
-    let source_rows: Vec<usize> = sources.iter().map(|&s| inverse[s as usize]).collect();
-    for (column, &row) in source_rows.iter().enumerate() {
+    let mut source_rows = Vec::with_capacity(sources.len());
+    for (column, corners) in sources.iter().enumerate() {
         let (b, l) = lane_of(column);
-        heat[row * blocks + b][l] = 1.0;
+        for corner in corners.iter() {
+            let row = inverse[corner.vertex as usize];
+            heat[row * blocks + b][l] += corner.weight;
+            source_rows.push(row);
+        }
     }
     operators.pattern.heat.solve_permuted_sparse_in_place(
         heat.as_flattened_mut(),
@@ -561,11 +765,14 @@ fn forward_panel(
             // (a source on the boundary has U_D = 0), U = (U_N + U_D)/2.
             dirichlet.fill([0.0; LANES]);
             let mut interior_rows = Vec::with_capacity(source_rows.len());
-            for (column, &row) in source_rows.iter().enumerate() {
-                if !system.panel_boundary[row] {
-                    let (b, l) = lane_of(column);
-                    dirichlet[row * blocks + b][l] = 1.0;
-                    interior_rows.push(row);
+            for (column, corners) in sources.iter().enumerate() {
+                let (b, l) = lane_of(column);
+                for corner in corners.iter() {
+                    let row = inverse[corner.vertex as usize];
+                    if !system.panel_boundary[row] {
+                        dirichlet[row * blocks + b][l] += corner.weight;
+                        interior_rows.push(row);
+                    }
                 }
             }
             system.factorization.solve_permuted_sparse_in_place(
@@ -585,28 +792,31 @@ fn forward_panel(
     normalized_gradient_divergence(operators.face_data(), epsilon, blocks, heat, poisson);
     // === Integrate: Φ = P⁻¹ B.
     operators.pattern.poisson.solve_permuted_in_place(poisson.as_flattened_mut(), width);
-    // === Shift: D_{:,s} = Φ_{:,s} − Φ_{s,s}, in tiles of vertices, so that each distance
-    // row is written in runs of whole cache lines and the tile's panel rows stay in L1.
-    let at_source: Vec<f64> = (sources.iter().enumerate())
-        .map(|(column, &s)| {
+    // === Shift: D_{:,s} = Φ_{:,s} − c_s, c_s = Φ_{s,s} for a vertex source (the weighted
+    // mean over the corners of its points for point sources, see `column_shifts`), in tiles
+    // of vertices, so that each distance row is written in runs of whole cache lines and the
+    // tile's panel rows stay in L1.
+    let shifts: Vec<Vec<Shift>> = (sources.iter().enumerate())
+        .map(|(column, corners)| {
             let (b, l) = lane_of(column);
-            poisson[inverse[s as usize] * blocks + b][l]
+            column_shifts(corners, components, |v| poisson[inverse[v as usize] * blocks + b][l])
         })
         .collect();
     for start in (0..inverse.len()).step_by(VERTEX_TILE) {
         let tile = start..(start + VERTEX_TILE).min(inverse.len());
-        for (column, (row, &shift)) in out.iter_mut().zip(&at_source).enumerate() {
+        for (column, (row, shifts)) in out.iter_mut().zip(&shifts).enumerate() {
             let (b, l) = lane_of(column);
+            let shift = shifts[0].value;
             for (d, &panel_row) in row[tile.clone()].iter_mut().zip(&inverse[tile.clone()]) {
                 *d = poisson[panel_row * blocks + b][l] - shift;
             }
         }
     }
-    // === Other components and clamping: D = +∞ between components (Φ is 0 on a component
-    // without heat, which says nothing about distance), D = max(D, 0) elsewhere (Φ − Φ_s dips
-    // below zero near a boundary or a bad triangle, and a distance cannot). The backward pass
-    // redoes the same comparisons from the kept Φ.
-    for ((row, &s), clamped) in out.iter_mut().zip(sources).zip(clamped) {
+    // === Other components and clamping: D = +∞ in the components without a source (Φ is 0
+    // on a component without heat, which says nothing about distance), D = max(D, 0)
+    // elsewhere (Φ − c dips below zero near a boundary or a bad triangle, and a distance
+    // cannot). The backward pass redoes the same comparisons from the kept Φ.
+    for (column, ((row, shifts), clamped)) in out.iter_mut().zip(&shifts).zip(clamped).enumerate() {
         // One pass, without an early exit, so that it vectorizes.
         let (mut finite, mut negative) = (true, false);
         for &d in row.iter() {
@@ -614,18 +824,28 @@ fn forward_panel(
             negative |= d < 0.0;
         }
         if !finite {
-            let column = row.iter().position(|d| !d.is_finite()).unwrap_or(0);
+            let vertex = row.iter().position(|d| !d.is_finite()).unwrap_or(0);
             return Err(HeatError::NonFiniteResult {
                 quantity: "distance",
-                row: s as usize,
-                column,
+                row: sources[column][0].vertex as usize,
+                column: vertex,
             });
         }
         if let Some(components) = components {
-            let own = components[s as usize];
-            for (d, &component) in row.iter_mut().zip(components) {
-                if component != own {
-                    *d = f64::INFINITY;
+            if let [only] = &shifts[..] {
+                for (d, &component) in row.iter_mut().zip(components) {
+                    if component != only.component {
+                        *d = f64::INFINITY;
+                    }
+                }
+            } else {
+                // Sources in several components: each has its own shift.
+                let (b, l) = lane_of(column);
+                for (v, (d, &component)) in row.iter_mut().zip(components).enumerate() {
+                    *d = match shift_of(shifts, component) {
+                        Some(shift) => poisson[inverse[v] * blocks + b][l] - shift,
+                        None => f64::INFINITY,
+                    };
                 }
             }
             negative = row.iter().any(|&d| d < 0.0);
@@ -654,16 +874,26 @@ struct BackwardSums {
     poisson_bar: Vec<f64>,
     heat_bar: Vec<f64>,
     faces: FaceBars,
+    /// `∂L/∂d_j` of each source corner's in-face distance (empty without face points).
+    offsets_bar: Vec<f64>,
 }
 
 impl HeatState {
-    /// The sources of the forward pass (rows of the distances).
+    /// The source vertices of a [`HeatGeodesicSolver::forward`] (one per row of the
+    /// distances); empty after [`HeatGeodesicSolver::forward_points`], whose rows are the
+    /// caller's point sets ([`HeatState::num_rows`] of them).
     pub fn sources(&self) -> &[u32] {
-        &self.sources
+        self.columns.vertices()
+    }
+
+    /// Number of rows of the distances of the forward pass.
+    pub fn num_rows(&self) -> usize {
+        self.columns.len()
     }
 
     /// Vector-Jacobian product: given `distances_bar = ∂L/∂D` (same row-major layout as
-    /// [`DistanceMatrix::values`]), returns `∂L/∂positions` and `∂L/∂(input edge lengths)`.
+    /// [`DistanceMatrix::values`], or as the values of [`HeatGeodesicSolver::forward_points`]),
+    /// returns `∂L/∂positions` and `∂L/∂(input edge lengths)`.
     /// Exact for what the forward computed, including the dependence of `t` on the positions in
     /// `TimeStep::Coefficient` mode and the intrinsic flips (piecewise: the flip sequence is
     /// held fixed).
@@ -687,7 +917,7 @@ impl HeatState {
     pub fn vjp(&self, distances_bar: &[f64]) -> Result<HeatGradient, HeatError> {
         let operators = &*self.operators;
         let n = operators.num_vertices;
-        let k = self.sources.len();
+        let k = self.columns.len();
         if distances_bar.len() != n * k {
             return Err(HeatError::GradientShapeMismatch {
                 expected: n * k,
@@ -699,10 +929,13 @@ impl HeatState {
         }
         let num_slots = operators.stiffness.len();
         let num_faces = operators.areas.len();
+        let num_offsets =
+            if self.columns.has_face_points() { self.columns.num_corners() } else { 0 };
         let zeros = || BackwardSums {
             poisson_bar: vec![0.0; num_slots],
             heat_bar: vec![0.0; num_slots],
             faces: FaceBars::zeros(num_faces),
+            offsets_bar: vec![0.0; num_offsets],
         };
         let sums = if k == 0 {
             zeros()
@@ -723,7 +956,6 @@ impl HeatState {
             // D̄'s rows and the sources in the panels' order.
             let ordered_bar: Vec<&[f64]> =
                 self.order.iter().map(|&i| &distances_bar[i * n..(i + 1) * n]).collect();
-            let ordered_sources: Vec<u32> = self.order.iter().map(|&i| self.sources[i]).collect();
             // The panels in a fixed number of contiguous groups, each with its own sums,
             // added in group order: the gradient's bits depend neither on the scheduling nor
             // on the number of threads (resumed training repeats an uninterrupted run).
@@ -752,9 +984,8 @@ impl HeatState {
                                 poisson: &self.poisson[p * panel_len..(p + 1) * panel_len],
                                 clamped: &self.clamped[panel.clone()],
                             };
-                            let (sources, bar) =
-                                (&ordered_sources[panel.clone()], &ordered_bar[panel]);
-                            self.backward_panel(blocks, sources, bar, kept, scratch, &mut sums);
+                            let (columns, bar) = (&self.order[panel.clone()], &ordered_bar[panel]);
+                            self.backward_panel(blocks, columns, bar, kept, scratch, &mut sums);
                         }
                         done.push((g, sums));
                         Ok(())
@@ -770,13 +1001,21 @@ impl HeatState {
                 total.poisson_bar.iter_mut().zip(&group.poisson_bar).for_each(|(x, y)| *x += y);
                 total.heat_bar.iter_mut().zip(&group.heat_bar).for_each(|(x, y)| *x += y);
                 total.faces.add(&group.faces);
+                total.offsets_bar.iter_mut().zip(&group.offsets_bar).for_each(|(x, y)| *x += y);
             }
             total
         };
         // === Geometry: matrix and face bars → edge lengths → positions.
         let face_bars = sums.faces.unordered(&operators.pattern.panel_face_order);
-        let edge_lengths_bar =
+        let mut edge_lengths_bar =
             operators.vjp(&self.options, &sums.poisson_bar, &sums.heat_bar, &face_bars);
+        // === Source points: the in-face distances d_j of the shift.
+        self.columns.offsets_vjp(
+            &self.topology.face_edges,
+            &operators.input_edge_lengths,
+            &sums.offsets_bar,
+            &mut edge_lengths_bar,
+        );
         if let Some(e) = edge_lengths_bar.iter().position(|v| !v.is_finite()) {
             return Err(HeatError::NonFiniteResult {
                 quantity: "edge length gradient",
@@ -795,11 +1034,12 @@ impl HeatState {
         Ok(HeatGradient { positions, edge_lengths: edge_lengths_bar })
     }
 
-    /// Reverse of [`forward_panel`] for one panel, accumulating into `sums`.
+    /// Reverse of [`forward_panel`] for one panel (`columns` indexes [`HeatState::columns`]),
+    /// accumulating into `sums`.
     fn backward_panel(
         &self,
         blocks: usize,
-        sources: &[u32],
+        columns: &[usize],
         distances_bar: &[&[f64]],
         kept: KeptPanel<'_>,
         scratch: &mut Scratch,
@@ -811,21 +1051,33 @@ impl HeatState {
         let width = blocks * LANES;
         // Panels hold vertex v in row inverse[v], the factorizations' own order.
         let inverse = &operators.pattern.inverse;
+        let components = self.components.as_deref();
+        let shifts: Vec<Vec<Shift>> = (columns.iter().enumerate())
+            .map(|(column, &c)| {
+                let (b, l) = lane_of(column);
+                let corners = self.columns.column(c);
+                column_shifts(corners, components, |v| poisson[inverse[v as usize] * blocks + b][l])
+            })
+            .collect();
         // === Other components and clamping: a distance set to +∞ or clamped at zero is a
         // constant, so its D̄ goes no further.
         let masked: Vec<Vec<f64>>;
-        let distances_bar = if self.components.is_some() || clamped.contains(&true) {
-            masked = (sources.iter().zip(distances_bar).enumerate())
-                .map(|(column, (&s, row))| self.masked_bar(blocks, column, s, row, poisson))
+        let distances_bar = if components.is_some() || clamped.contains(&true) {
+            masked = (shifts.iter().zip(distances_bar).enumerate())
+                .map(|(column, (shifts, row))| {
+                    self.masked_bar(blocks, column, shifts, row, poisson)
+                })
                 .collect();
             masked.iter().map(|row| &row[..]).collect()
         } else {
             distances_bar.to_vec()
         };
-        // === Shift: Φ̄ = D̄, then Φ̄_{s,s} −= Σ_v D̄_{v,s}, in tiles of vertices (each row of
-        // D̄ read in runs of whole cache lines, the tile's panel rows in L1).
+        // === Shift: Φ̄ = D̄, then c̄ = −Σ_v D̄_{v,s} goes to the corners of the sources:
+        // Φ̄_{u_j} += c̄ w_j / W and d̄_j −= c̄ w_j / W (for a vertex source, Φ̄_{s,s} −=
+        // Σ_v D̄_{v,s}). Φ̄ is written in tiles of vertices (each row of D̄ read in runs of
+        // whole cache lines, the tile's panel rows in L1).
         first.fill([0.0; LANES]);
-        let mut row_sums = vec![0.0; sources.len()];
+        let mut row_sums = vec![0.0; columns.len()];
         for start in (0..inverse.len()).step_by(VERTEX_TILE) {
             let tile = start..(start + VERTEX_TILE).min(inverse.len());
             for (column, (row, sum)) in distances_bar.iter().zip(&mut row_sums).enumerate() {
@@ -838,9 +1090,40 @@ impl HeatState {
                 *sum += tile_sum;
             }
         }
-        for (column, (&s, sum)) in sources.iter().zip(row_sums).enumerate() {
+        for (column, ((&c, shifts), sum)) in columns.iter().zip(&shifts).zip(row_sums).enumerate() {
             let (b, l) = lane_of(column);
-            first[inverse[s as usize] * blocks + b][l] -= sum;
+            // Σ_v D̄_v over each component with a shift: the whole row when there is one (D̄
+            // is zero in the other components).
+            let component_sums = match (&shifts[..], components) {
+                ([_], _) | (_, None) => vec![sum],
+                (_, Some(components)) => {
+                    let mut sums = vec![0.0; shifts.len()];
+                    for (&bar, &component) in distances_bar[column].iter().zip(components) {
+                        if let Ok(i) = shifts.binary_search_by_key(&component, |s| s.component) {
+                            sums[i] += bar;
+                        }
+                    }
+                    sums
+                }
+            };
+            let first_corner = self.columns.first_corner(c);
+            for (j, corner) in self.columns.column(c).iter().enumerate() {
+                let i = match &shifts[..] {
+                    [_] => 0,
+                    _ => {
+                        let component = components.map_or(0, |cs| cs[corner.vertex as usize]);
+                        shifts
+                            .binary_search_by_key(&component, |s| s.component)
+                            .expect("every corner's component has a shift")
+                    }
+                };
+                let share = corner.weight / shifts[i].weight;
+                first[inverse[corner.vertex as usize] * blocks + b][l] +=
+                    -component_sums[i] * share;
+                if let Some(bar) = sums.offsets_bar.get_mut(first_corner + j) {
+                    *bar += component_sums[i] * share;
+                }
+            }
         }
         // === Integrate: B̄ = P⁻¹ Φ̄ (P symmetric), P̄ = −B̄ Φᵀ on P's pattern.
         operators.pattern.poisson.solve_permuted_in_place(first.as_flattened_mut(), width);
@@ -916,26 +1199,29 @@ impl HeatState {
 
     /// Row `column` of a panel's `D̄` with zeros where the forward pass set the distance to
     /// +∞ (another component) or clamped it at zero: the comparisons of [`forward_panel`],
-    /// redone on the same values of the kept `Φ`, give the same answers.
+    /// redone on the same values of the kept `Φ` and the same `shifts`, give the same answers.
     fn masked_bar(
         &self,
         blocks: usize,
         column: usize,
-        source: u32,
+        shifts: &[Shift],
         distances_bar: &[f64],
         poisson: &[Lane],
     ) -> Vec<f64> {
         let inverse = &self.operators.pattern.inverse;
         let (b, l) = lane_of(column);
-        let shift = poisson[inverse[source as usize] * blocks + b][l];
-        let own = self.components.as_ref().map(|components| components[source as usize]);
+        let components = self.components.as_deref();
         (distances_bar.iter().enumerate())
             .map(|(v, &bar)| {
-                let elsewhere = own.is_some_and(|own| {
-                    self.components.as_ref().is_some_and(|components| components[v] != own)
-                });
-                let clamped = poisson[inverse[v] * blocks + b][l] - shift < 0.0;
-                if elsewhere || clamped { 0.0 } else { bar }
+                let shift = match components {
+                    None => Some(shifts[0].value),
+                    Some(components) => shift_of(shifts, components[v]),
+                };
+                match shift {
+                    Some(shift) if poisson[inverse[v] * blocks + b][l] - shift >= 0.0 => bar,
+                    // Another component (+∞), or clamped at zero.
+                    _ => 0.0,
+                }
             })
             .collect()
     }

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{Mesh, Random, icosphere, jitter};
-use heat_geodesics::cholesky::CholeskyBackend;
+use heat_geodesics::CholeskyBackend;
 use heat_geodesics::{
     HeatError, HeatGeodesicSolver, HeatOptions, Sources, TimeStep, geodesic_distances,
 };

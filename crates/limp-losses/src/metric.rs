@@ -263,7 +263,7 @@ pub trait Metric: Send + Sync + std::fmt::Debug {
                 vertex: index % n.max(1),
             });
         }
-        let mut distances_bar = heat_geodesics::zeroed_values(forward.distances.len());
+        let mut distances_bar = heat_geodesics::gradient_buffer(forward.distances.len());
         let row_sums: Vec<PairSum> = distances_bar
             .par_chunks_mut(n.max(1))
             .zip(forward.distances.par_chunks(n.max(1)))

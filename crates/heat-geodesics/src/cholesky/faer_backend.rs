@@ -11,11 +11,11 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+    CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-use faer::{Conj, MatMut, Par, Side};
+use faer::{Par, Side};
 use std::sync::Arc;
 
 /// What is computed once per pattern and shared by every numeric factorization of it.
@@ -130,19 +130,24 @@ impl FaerCholesky {
     }
 
     /// Number of stored entries of the factor L (its fill).
+    #[cfg(test)]
     pub fn factor_nonzeros(&self) -> usize {
         self.analysis.factor_row_indices.len()
     }
 
     /// The pattern of the factor L: column offsets and row indices, the diagonal first in
     /// each column, in the permuted order.
+    #[cfg(test)]
     pub fn factor_pattern(&self) -> (&[usize], &[usize]) {
         (&self.analysis.factor_col_offsets, &self.analysis.factor_row_indices)
     }
 
     /// `X ← A⁻¹ X` with faer's own sparse triangular solves instead of the panel kernel; the
     /// same contract as [`SpdFactorization::solve_in_place`]. Kept to cross-check the kernel.
+    #[cfg(test)]
     pub fn solve_in_place_with_faer(&self, block: &mut [f64], width: usize) {
+        use faer::sparse::linalg::cholesky::LltRef;
+        use faer::{Conj, MatMut};
         let n = self.num_rows();
         assert!(self.factored, "solve before a successful numeric factorization");
         assert_eq!(block.len(), n * width, "block must hold num_rows × width values");

@@ -141,7 +141,7 @@ pub enum CholeskyBackend {
 
 impl CholeskyBackend {
     /// Symbolic analysis of `pattern` with this backend.
-    pub fn analyze(
+    pub(crate) fn analyze(
         self,
         pattern: SymmetricPattern<'_>,
     ) -> Result<Box<dyn SpdFactorization>, FactorizationError> {

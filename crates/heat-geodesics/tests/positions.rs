@@ -1,0 +1,75 @@
+//! Positions in other forms than `f64` triples: `f32` triples, and (with the `nalgebra`
+//! feature) nalgebra points, vectors and `3 × n` matrices give, bit for bit, the answers of
+//! the same positions as `f64` triples.
+
+mod common;
+
+use common::{Mesh, Random, icosphere, jitter};
+use heat_geodesics::{
+    HeatGeodesicSolver, HeatOptions, Positions, Sources, SurfacePoint, distance_from,
+    distance_from_points, geodesic_distances,
+};
+
+/// A jittered icosphere in f32, and the same mesh with those positions converted to f64.
+fn single_and_double() -> (Vec<[f32; 3]>, Mesh) {
+    let mesh = jitter(&icosphere(2), 0.05, &mut Random(61));
+    let single: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.map(|c| c as f32)).collect();
+    let positions = single.iter().map(|p| p.map(f64::from)).collect();
+    (single, Mesh { positions, faces: mesh.faces })
+}
+
+#[test]
+fn f32_positions_give_the_f64_answer_of_the_converted_positions() {
+    let (single, Mesh { positions: double, faces }) = single_and_double();
+    let options = HeatOptions::default();
+    assert_eq!(
+        geodesic_distances(&single, &faces, &Sources::All, &options).unwrap(),
+        geodesic_distances(&double, &faces, &Sources::All, &options).unwrap()
+    );
+    assert_eq!(
+        distance_from(&single[..], &faces, 7, &options).unwrap(),
+        distance_from(&double[..], &faces, 7, &options).unwrap()
+    );
+    let points = [SurfacePoint::Face { face: 3, barycentric: [0.2, 0.3, 0.5] }];
+    assert_eq!(
+        distance_from_points(&single, &faces, &points, &options).unwrap(),
+        distance_from_points(&double, &faces, &points, &options).unwrap()
+    );
+    let mut solver = HeatGeodesicSolver::new(double.len(), &faces, options).unwrap();
+    let sources = Sources::Vertices(vec![1, 40, 2]);
+    let (d_single, state_single) = solver.forward(&single, &sources).unwrap();
+    let (d_double, state_double) = solver.forward(&double, &sources).unwrap();
+    assert_eq!(d_single, d_double);
+    let bar = vec![1.0; d_single.values.len()];
+    assert_eq!(state_single.vjp(&bar).unwrap(), state_double.vjp(&bar).unwrap());
+    // The f64 input is borrowed, not copied.
+    assert!(matches!(double.to_f64_positions(), std::borrow::Cow::Borrowed(_)));
+    // Non-finite f32 coordinates are refused like f64 ones.
+    let mut broken = single.clone();
+    broken[5][1] = f32::NAN;
+    assert_eq!(
+        solver.prefactor(&broken),
+        Err(heat_geodesics::HeatError::NonFinitePosition { vertex: 5 })
+    );
+}
+
+#[cfg(feature = "nalgebra")]
+#[test]
+fn nalgebra_positions_give_the_answer_of_the_same_triples() {
+    use nalgebra::{Matrix3xX, Point3, Vector3};
+    let (single, Mesh { positions: double, faces }) = single_and_double();
+    let options = HeatOptions::default();
+    let expected = distance_from(&double, &faces, 11, &options).unwrap();
+    let points: Vec<Point3<f64>> = double.iter().map(|p| Point3::from(*p)).collect();
+    let vectors: Vec<Vector3<f32>> = single.iter().map(|p| Vector3::from(*p)).collect();
+    let matrix =
+        Matrix3xX::from_columns(&double.iter().map(|p| Vector3::from(*p)).collect::<Vec<_>>());
+    let matrix_f32 = matrix.map(|c| c as f32);
+    assert_eq!(distance_from(&points, &faces, 11, &options).unwrap(), expected);
+    assert_eq!(distance_from(&points[..], &faces, 11, &options).unwrap(), expected);
+    assert_eq!(distance_from(&vectors, &faces, 11, &options).unwrap(), expected);
+    assert_eq!(distance_from(&matrix, &faces, 11, &options).unwrap(), expected);
+    assert_eq!(distance_from(&matrix_f32, &faces, 11, &options).unwrap(), expected);
+    // The f64 matrix is column-major: borrowed as triples without a copy.
+    assert!(matches!(matrix.to_f64_positions(), std::borrow::Cow::Borrowed(_)));
+}
