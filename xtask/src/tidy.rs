@@ -30,7 +30,7 @@ const ALLOWED_INTERNAL: &[(&str, &[&str])] = &[
     ("limp-decimate", &["limp-mesh"]),
     ("limp-model", &[]),
     ("limp-losses", &["mesh-calculus", "heat-geodesics"]),
-    ("limp-data", &["limp-mesh", "limp-decimate", "heat-geodesics"]),
+    ("limp-data", &["limp-mesh", "limp-decimate", "heat-geodesics", "limp-losses"]),
     ("limp-render", &[]),
     ("limp-train", &["limp-mesh", "limp-data", "limp-model", "limp-losses", "heat-geodesics"]),
     (

@@ -3,9 +3,7 @@
 //! Styles, poses and the cached mesh are seeded.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use limp_data::{
-    EuclideanDistances, ProceduralFamily, ProceduralOptions, TargetCache, TemplateOptions,
-};
+use limp_data::{ProceduralFamily, ProceduralOptions, TargetCache, TemplateOptions};
 use std::hint::black_box;
 use std::path::Path;
 
@@ -29,13 +27,20 @@ fn bench_procedural(c: &mut Criterion) {
     let cache = TargetCache::new(folder.path());
     let mesh = family.shape(&style, &pose).unwrap();
     let n = mesh.num_vertices() as u64;
-    cache.load_or_compute("shape", Path::new("shape.ply"), &mesh, &EuclideanDistances).unwrap();
+    cache
+        .load_or_compute("shape", Path::new("shape.ply"), &mesh, &limp_losses::EuclideanMetric)
+        .unwrap();
     let mut group = c.benchmark_group("target_cache");
     group.throughput(Throughput::Bytes(4 * n * n));
     group.bench_function("read_hit_2000_f32", |b| {
         b.iter(|| {
             cache
-                .load_or_compute("shape", Path::new("shape.ply"), &mesh, &EuclideanDistances)
+                .load_or_compute(
+                    "shape",
+                    Path::new("shape.ply"),
+                    &mesh,
+                    &limp_losses::EuclideanMetric,
+                )
                 .unwrap()
         })
     });

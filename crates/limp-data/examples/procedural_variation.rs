@@ -12,8 +12,8 @@
 use heat_geodesics::{HeatOptions, Sources, geodesic_distances};
 use limp_data::variation::{label_pairs, variation};
 use limp_data::{
-    Dataset, HeatGeodesicDistances, LoadOptions, ProceduralFamily, ProceduralOptions,
-    TemplateOptions, mean_relative_change,
+    Dataset, LoadOptions, ProceduralFamily, ProceduralOptions, TemplateOptions,
+    mean_relative_change,
 };
 use limp_decimate::metrics::sliver_faces;
 
@@ -32,8 +32,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let data = Dataset::load(&dir, &LoadOptions::default())?;
         println!("{dir}: {} shapes of {} vertices", data.len(), data.num_vertices());
         println!("{}", data.variation());
-        let targets =
-            data.target_matrices(&HeatGeodesicDistances::default(), &data.default_cache())?;
+        let (targets, _) = data.targets(&(0..data.len()).collect::<Vec<_>>())?;
         let rows: Vec<Vec<f64>> = targets
             .iter()
             .map(|t| (0..t.values.len()).map(|i| t.values.get(i)).collect())

@@ -9,16 +9,18 @@
 //! | 8..12 | format version, `u32` ([`CACHE_FORMAT_VERSION`]) |
 //! | 12..16 | bytes per scalar, `u32` (4 = f32, 8 = f64) |
 //! | 16..24 | `n` (= `#V`), `u64` |
-//! | 24..32 | options hash, `u64`: FNV-1a of the metric's name and [`MetricComputer::fingerprint`] |
+//! | 24..32 | options hash, `u64`: FNV-1a of the metric's [`Metric::name`] and [`Metric::fingerprint`] |
 //! | 32..40 | input checksum, `u64`: FNV-1a of the positions and faces ([`mesh_checksum`]) |
 //! | 40..48 | payload checksum, `u64`: FNV-1a of the payload bytes |
 //! | 48.. | `n·n` scalars, row-major |
 //!
-//! The metric that fills the cache is pluggable ([`MetricComputer`]): the cache knows nothing
-//! of how the matrix is computed.
+//! The metric that fills the cache is any [`limp_losses::Metric`] (the workspace's one distance
+//! trait: forward, VJP, fingerprint), evaluated on every row: the cache knows nothing of how the
+//! matrix is computed.
 
 use crate::DataError;
 use crate::checksum::Fnv1a;
+use limp_losses::{Metric, SourceRows};
 use limp_mesh::TriMesh;
 use std::path::{Path, PathBuf};
 
@@ -27,20 +29,6 @@ pub const CACHE_FORMAT_VERSION: u32 = 1;
 
 const MAGIC: &[u8; 8] = b"LIMPMTX\0";
 const HEADER_BYTES: usize = 48;
-
-/// Computes one dense target matrix per shape.
-///
-/// Implementations: [`EuclideanDistances`](crate::EuclideanDistances),
-/// [`EdgeGraphDistances`](crate::EdgeGraphDistances) (a Dijkstra proxy for geodesics).
-pub trait MetricComputer: Sync {
-    /// A short file-name-safe name, used as the cache subdirectory (`euclidean`, ...).
-    fn name(&self) -> &str;
-    /// Everything that changes the output besides the mesh (options, algorithm version), as text.
-    /// Changing it invalidates the cache.
-    fn fingerprint(&self) -> String;
-    /// The `#V × #V` row-major matrix of `mesh`. Errors are user-data errors (degenerate mesh).
-    fn compute(&self, mesh: &TriMesh) -> Result<Vec<f64>, String>;
-}
 
 /// Scalar type of the values stored in cache files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -181,7 +169,7 @@ pub fn mesh_checksum(mesh: &TriMesh) -> u64 {
 }
 
 /// FNV-1a 64 of a metric's name and fingerprint.
-pub fn options_hash(metric: &dyn MetricComputer) -> u64 {
+pub fn options_hash(metric: &dyn Metric) -> u64 {
     let mut hash = Fnv1a::new();
     hash.write(metric.name().as_bytes());
     hash.write(&[0]);
@@ -240,22 +228,24 @@ impl TargetCache {
         self
     }
 
-    /// The cache file of shape `name` for `metric`.
-    pub fn file_path(&self, name: &str, metric: &dyn MetricComputer) -> PathBuf {
-        self.dir.join(metric.name()).join(format!("{name}.bin"))
+    /// The cache file of shape `name` for the metric named `metric_name`
+    /// ([`Metric::name`]).
+    pub fn file_path(&self, name: &str, metric_name: &str) -> PathBuf {
+        self.dir.join(metric_name).join(format!("{name}.bin"))
     }
 
     /// Reads the matrix of shape `name` if its cache file is valid for `mesh` and `metric`;
-    /// otherwise computes it, writes the file (atomically: temporary file, then rename) and
-    /// returns it. `source` names the mesh file in errors.
+    /// otherwise computes it (every row of `metric` on the mesh's positions: a metric bound to a
+    /// connectivity must be bound to the mesh's faces), writes the file (atomically: temporary
+    /// file, then rename) and returns it. `source` names the mesh file in errors.
     pub fn load_or_compute(
         &self,
         name: &str,
         source: &Path,
         mesh: &TriMesh,
-        metric: &dyn MetricComputer,
+        metric: &dyn Metric,
     ) -> Result<TargetMatrix, DataError> {
-        let path = self.file_path(name, metric);
+        let path = self.file_path(name, metric.name());
         let expected = Header {
             version: CACHE_FORMAT_VERSION,
             scalar_bytes: self.precision.bytes(),
@@ -281,11 +271,14 @@ impl TargetCache {
 
         // === Compute and check the matrix
         let n = mesh.num_vertices();
-        let values = metric.compute(mesh).map_err(|message| DataError::MetricFailed {
-            path: source.into(),
-            metric: metric.name().into(),
-            message,
-        })?;
+        let values = metric
+            .forward(&mesh.positions, &SourceRows::All)
+            .map(|forward| forward.distances)
+            .map_err(|error| DataError::MetricFailed {
+                path: source.into(),
+                metric: metric.name().into(),
+                message: error.to_string(),
+            })?;
         check_matrix(&values, n, source, metric.name())?;
         let values = match self.precision {
             CachePrecision::F32 => MatrixValues::F32(values.iter().map(|&v| v as f32).collect()),
@@ -376,7 +369,7 @@ fn check_matrix(values: &[f64], n: usize, source: &Path, metric: &str) -> Result
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::EuclideanDistances;
+    use limp_losses::{EuclideanMetric, LossError, MetricForward, MetricTape};
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     fn tetrahedron() -> TriMesh {
@@ -386,23 +379,38 @@ mod tests {
         )
     }
 
+    /// A tape for metrics that the cache only evaluates.
+    struct NoTape;
+
+    impl MetricTape for NoTape {
+        fn vjp(&self, _: &[f64]) -> Result<Vec<[f64; 3]>, LossError> {
+            unreachable!("the cache never differentiates")
+        }
+    }
+
     /// Euclidean distances scaled by a factor that is part of the fingerprint; counts calls.
+    #[derive(Debug)]
     struct Scaled {
         factor: f64,
         calls: AtomicUsize,
     }
 
-    impl MetricComputer for Scaled {
-        fn name(&self) -> &str {
+    impl Metric for Scaled {
+        fn name(&self) -> &'static str {
             "scaled"
         }
         fn fingerprint(&self) -> String {
             format!("factor={}", self.factor)
         }
-        fn compute(&self, mesh: &TriMesh) -> Result<Vec<f64>, String> {
+        fn forward<'a>(
+            &'a self,
+            positions: &'a [[f64; 3]],
+            rows: &SourceRows,
+        ) -> Result<MetricForward<'a>, LossError> {
             self.calls.fetch_add(1, Ordering::SeqCst);
-            let values = EuclideanDistances.compute(mesh)?;
-            Ok(values.iter().map(|value| value * self.factor).collect())
+            let values = EuclideanMetric.forward(positions, rows)?.distances;
+            let scaled = values.iter().map(|value| value * self.factor).collect();
+            Ok(MetricForward::new(scaled, Box::new(NoTape)))
         }
     }
 
@@ -432,7 +440,7 @@ mod tests {
         assert_eq!(rescaled.outcome, CacheOutcome::Built(RebuildReason::Options));
 
         // Flip one payload byte: the checksum catches it and the entry is rebuilt.
-        let path = cache.file_path("tet", &other);
+        let path = cache.file_path("tet", other.name());
         let mut bytes = std::fs::read(&path).unwrap();
         let last = bytes.len() - 1;
         bytes[last] ^= 0x40;
@@ -452,20 +460,25 @@ mod tests {
         assert!(matches!(wide.values, MatrixValues::F64(_)));
     }
 
+    #[derive(Debug)]
     struct Broken;
 
-    impl MetricComputer for Broken {
-        fn name(&self) -> &str {
+    impl Metric for Broken {
+        fn name(&self) -> &'static str {
             "broken"
         }
         fn fingerprint(&self) -> String {
             String::new()
         }
-        fn compute(&self, mesh: &TriMesh) -> Result<Vec<f64>, String> {
-            let n = mesh.num_vertices();
+        fn forward<'a>(
+            &'a self,
+            positions: &'a [[f64; 3]],
+            _: &SourceRows,
+        ) -> Result<MetricForward<'a>, LossError> {
+            let n = positions.len();
             let mut values = vec![0.0; n * n];
             values[n + 2] = f64::NAN;
-            Ok(values)
+            Ok(MetricForward::new(values, Box::new(NoTape)))
         }
     }
 
@@ -477,6 +490,6 @@ mod tests {
             .unwrap_err();
         let message = error.to_string();
         assert!(message.contains("(1, 2)") && message.contains("tet.off"), "{message}");
-        assert!(!TargetCache::new(dir.path()).file_path("tet", &Broken).exists());
+        assert!(!TargetCache::new(dir.path()).file_path("tet", Broken.name()).exists());
     }
 }

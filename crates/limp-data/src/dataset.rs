@@ -1,7 +1,7 @@
 //! Loading a dataset directory: the manifest, every mesh, and the correspondence checks (same
 //! vertex count everywhere, and the same faces when required).
 
-use crate::cache::{MetricComputer, TargetCache, TargetMatrix};
+use crate::cache::{TargetCache, TargetMatrix};
 use crate::{DataError, DatasetManifest, Split};
 use limp_mesh::TriMesh;
 use std::path::{Path, PathBuf};
@@ -75,11 +75,12 @@ impl Dataset {
         self.manifest.indices_of(split)
     }
 
-    /// The target matrix of `metric` for every shape, read from the dataset's cache
-    /// (`<root>/cache`) or computed and stored there when missing or stale.
+    /// The target matrix of `metric` for every shape, read from `cache` or computed and stored
+    /// there when missing or stale. A metric bound to a connectivity must be bound to the
+    /// shapes' faces (they must share them).
     pub fn target_matrices(
         &self,
-        metric: &dyn MetricComputer,
+        metric: &dyn limp_losses::Metric,
         cache: &TargetCache,
     ) -> Result<Vec<TargetMatrix>, DataError> {
         (0..self.len())

@@ -9,11 +9,13 @@
 //!   pose label, [`Split`]). [`Dataset::load`] reads it and every mesh (OBJ, PLY, OFF through
 //!   `limp-mesh`), and checks that all shapes have the same vertex count and, by default, the
 //!   same faces ([`LoadOptions`]); errors name the offending file.
-//! - [`TargetCache`] + [`MetricComputer`]: per-shape `#V × #V` matrices stored as f32 or f64
-//!   files with a header (format version, `n`, options hash, input checksum, payload
-//!   checksum), rebuilt when the mesh or the metric's options change.
-//!   [`EuclideanDistances`], [`HeatGeodesicDistances`] (heat method, all pairs, symmetrized,
-//!   robust) and [`EdgeGraphDistances`] (Dijkstra proxy) are the computers provided.
+//! - [`TargetCache`]: per-shape `#V × #V` matrices of any [`limp_losses::Metric`] (the one
+//!   distance trait: forward, VJP, fingerprint) stored as f32 or f64 files with a header
+//!   (format version, `n`, options hash, input checksum, payload checksum), rebuilt when the
+//!   mesh or the metric's fingerprint change. [`HeatGeodesicDistances`] is the definition of
+//!   the geodesic targets (heat method, all pairs, symmetrized, robust), bound to a
+//!   connectivity by [`HeatGeodesicDistances::metric`]; [`euclidean_distances`] and
+//!   [`edge_graph_distances`] (a Dijkstra proxy) compute plain matrices.
 //! - [`TargetSpec`] (`dataset.toml`'s `[targets]`): the metric of the dataset's target
 //!   matrices, with its cache fingerprint; [`Dataset::targets`] and
 //!   [`Dataset::fill_target_cache`] serve them from the dataset's cache (the one loop that
@@ -37,8 +39,7 @@
 //!
 //! ```
 //! use limp_data::{
-//!     Dataset, DatasetManifest, EuclideanDistances, LoadOptions, PairKind, PairSampler, ShapeEntry,
-//!     Split, write_shape,
+//!     Dataset, DatasetManifest, LoadOptions, PairKind, PairSampler, ShapeEntry, Split, write_shape,
 //! };
 //! use limp_mesh::TriMesh;
 //!
@@ -64,7 +65,8 @@
 //! DatasetManifest::new("tetrahedra", shapes).write(dir.path())?;
 //!
 //! let dataset = Dataset::load(dir.path(), &LoadOptions::default())?;
-//! let targets = dataset.target_matrices(&EuclideanDistances, &dataset.default_cache())?;
+//! let targets =
+//!     dataset.target_matrices(&limp_losses::EuclideanMetric, &dataset.default_cache())?;
 //! assert_eq!(targets[2].get(0, 1), 2.0); // style 1 is stretched twice along x
 //!
 //! let mut sampler = PairSampler::from_manifest(&dataset.manifest, Split::Train, 42);
@@ -106,18 +108,15 @@ mod targets;
 pub mod variation;
 
 pub use cache::{
-    CACHE_FORMAT_VERSION, CacheOutcome, CachePrecision, MatrixValues, MetricComputer,
-    RebuildReason, TargetCache, TargetMatrix, mesh_checksum, options_hash,
+    CACHE_FORMAT_VERSION, CacheOutcome, CachePrecision, MatrixValues, RebuildReason, TargetCache,
+    TargetMatrix, mesh_checksum, options_hash,
 };
 pub use dataset::{Dataset, LoadOptions, check_correspondence};
 pub use error::DataError;
 pub use io::{read_shape, write_shape};
 pub use layouts::{SplitRule, scan_faust, scan_labeled, scan_scape, scan_tosca};
 pub use manifest::{DatasetManifest, MANIFEST_FILE_NAME, MANIFEST_VERSION, ShapeEntry, Split};
-pub use metrics::{
-    EdgeGraphDistances, EuclideanDistances, HeatGeodesicDistances, edge_graph_distances,
-    euclidean_distances,
-};
+pub use metrics::{HeatGeodesicDistances, edge_graph_distances, euclidean_distances};
 pub use procedural::{
     BONE_NAMES, GENERATOR_VERSION, NUM_BONES, NoDecimation, POSE_GIRTH_MARGIN, PoseParameters,
     ProceduralFamily, ProceduralOptions, ProceduralRecord, QuadricDecimation, StyleParameters,

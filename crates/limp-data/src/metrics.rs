@@ -1,31 +1,14 @@
-//! Metric computers for the target cache: Euclidean distances, geodesic distances by the heat
-//! method (`heat-geodesics`: all pairs, symmetrized, robust mode), and shortest paths along mesh
-//! edges (Dijkstra), a cheap proxy for geodesic distances that overestimates them by a few
-//! percent on irregular triangulations.
+//! The distances of a dataset's target matrices: the heat-method geodesic definition the
+//! dataset records ([`HeatGeodesicDistances`], bound to a connectivity as a
+//! [`limp_losses::Metric`]), all-pairs Euclidean distances, and shortest paths along mesh edges
+//! (Dijkstra), a cheap proxy for geodesic distances that overestimates them by a few percent on
+//! irregular triangulations.
 
-use crate::cache::MetricComputer;
-use limp_mesh::{TriMesh, VertexNeighbors};
+use limp_losses::{HeatGeodesicMetric, HeatGeodesicOptions, SourceSampling};
+use limp_mesh::VertexNeighbors;
 use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
-
-/// `D_ij = |x_i − x_j|`, all pairs.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct EuclideanDistances;
-
-impl MetricComputer for EuclideanDistances {
-    fn name(&self) -> &str {
-        "euclidean"
-    }
-
-    fn fingerprint(&self) -> String {
-        "euclidean v1".into()
-    }
-
-    fn compute(&self, mesh: &TriMesh) -> Result<Vec<f64>, String> {
-        Ok(euclidean_distances(&mesh.positions))
-    }
-}
 
 /// All-pairs Euclidean distances of a point set, `#V × #V` row-major.
 pub fn euclidean_distances(positions: &[[f64; 3]]) -> Vec<f64> {
@@ -39,8 +22,11 @@ pub fn euclidean_distances(positions: &[[f64; 3]]) -> Vec<f64> {
     values
 }
 
-/// Geodesic distances by the heat method, all pairs, symmetrized (`(D + Dᵀ)/2`), with the
-/// options' robust mode (intrinsic Delaunay; on by default).
+/// The definition of a dataset's geodesic targets: heat-method distances, all pairs,
+/// symmetrized (`(D + Dᵀ)/2`), with the options' robust mode (intrinsic Delaunay; on by
+/// default). [`HeatGeodesicDistances::metric`] binds it to a connectivity as the one distance
+/// trait of the workspace, [`limp_losses::Metric`] (forward, VJP, fingerprint), which the
+/// cache computes its matrices with and the losses differentiate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeatGeodesicDistances {
     /// Options of the heat method; `symmetrize` is forced on (the targets are symmetric).
@@ -53,69 +39,33 @@ impl Default for HeatGeodesicDistances {
     }
 }
 
-impl MetricComputer for HeatGeodesicDistances {
-    fn name(&self) -> &str {
+impl HeatGeodesicDistances {
+    /// The options of the metric: every row, symmetrized.
+    pub fn metric_options(&self) -> HeatGeodesicOptions {
+        HeatGeodesicOptions {
+            heat: heat_geodesics::HeatOptions { symmetrize: true, ..self.options.clone() },
+            sources: SourceSampling::All,
+            symmetrize: true,
+        }
+    }
+
+    /// The metric on the connectivity `faces` of `num_vertices` vertices.
+    pub fn metric(
+        &self,
+        num_vertices: usize,
+        faces: &[[u32; 3]],
+    ) -> Result<HeatGeodesicMetric, limp_losses::LossError> {
+        HeatGeodesicMetric::new(num_vertices, faces, self.metric_options())
+    }
+
+    /// The cache key of the metric ([`limp_losses::Metric::fingerprint`]).
+    pub fn fingerprint(&self) -> String {
+        self.metric_options().fingerprint()
+    }
+
+    /// The name of the metric ([`limp_losses::Metric::name`]), the cache's folder.
+    pub fn name(&self) -> &'static str {
         "heat-geodesic"
-    }
-
-    fn fingerprint(&self) -> String {
-        // Only what changes the values: panel width and thread count do not. Options added
-        // later enter only when they are not their default, so older keys stay valid.
-        let options = &self.options;
-        let mut key = format!(
-            "heat v1 time_step={:?} epsilon={:?} robust={} poisson_regularization={:?} backend={:?}",
-            options.time_step,
-            options.epsilon,
-            options.robust,
-            options.poisson_regularization,
-            options.backend
-        );
-        if options.boundary != heat_geodesics::Boundary::default() {
-            key += &format!(" boundary={:?}", options.boundary);
-        }
-        key
-    }
-
-    fn compute(&self, mesh: &TriMesh) -> Result<Vec<f64>, String> {
-        let options = heat_geodesics::HeatOptions { symmetrize: true, ..self.options.clone() };
-        heat_geodesics::geodesic_distances(
-            &mesh.positions,
-            &mesh.faces,
-            &heat_geodesics::Sources::All,
-            &options,
-        )
-        .map(|matrix| matrix.values)
-        .map_err(|error| error.to_string())
-    }
-}
-
-/// Shortest-path distances along the edges of the mesh, all pairs: a proxy for geodesic
-/// distances (exact on the edge graph, longer than the surface geodesic by the zig-zag of
-/// paths along edges).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct EdgeGraphDistances;
-
-impl MetricComputer for EdgeGraphDistances {
-    fn name(&self) -> &str {
-        "edge-graph"
-    }
-
-    fn fingerprint(&self) -> String {
-        "edge-graph dijkstra v1".into()
-    }
-
-    fn compute(&self, mesh: &TriMesh) -> Result<Vec<f64>, String> {
-        let sources: Vec<u32> = (0..mesh.num_vertices() as u32).collect();
-        let values = edge_graph_distances(&mesh.positions, &mesh.faces, &sources);
-        if let Some(index) = values.iter().position(|value| value.is_infinite()) {
-            let n = mesh.num_vertices();
-            return Err(format!(
-                "vertex {} cannot be reached from vertex {} (the mesh is not connected)",
-                index % n,
-                index / n
-            ));
-        }
-        Ok(values)
     }
 }
 
@@ -183,6 +133,7 @@ pub(crate) fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use limp_mesh::TriMesh;
 
     /// A 3×3 grid of unit squares, split along one diagonal: shortest paths are known by hand.
     fn grid() -> TriMesh {
@@ -203,10 +154,15 @@ mod tests {
         TriMesh::new(positions, faces)
     }
 
+    fn all_pairs(mesh: &TriMesh) -> Vec<f64> {
+        let sources: Vec<u32> = (0..mesh.num_vertices() as u32).collect();
+        edge_graph_distances(&mesh.positions, &mesh.faces, &sources)
+    }
+
     #[test]
     fn dijkstra_follows_edges_and_diagonals() {
         let mesh = grid();
-        let values = EdgeGraphDistances.compute(&mesh).unwrap();
+        let values = all_pairs(&mesh);
         let n = mesh.num_vertices();
         // Corner 0 to corner 15 along three diagonals; to corner 3 along three unit edges.
         assert!((values[15] - 3.0 * 2f64.sqrt()).abs() < 1e-12);
@@ -225,11 +181,12 @@ mod tests {
     }
 
     #[test]
-    fn disconnected_meshes_are_an_error_naming_the_vertices() {
+    fn an_unreachable_vertex_is_infinitely_far() {
         let mut mesh = grid();
         mesh.positions.push([9.0, 9.0, 9.0]);
-        let error = EdgeGraphDistances.compute(&mesh).unwrap_err();
-        assert!(error.contains("vertex 16"), "{error}");
+        let values = all_pairs(&mesh);
+        assert_eq!(values[16], f64::INFINITY);
+        assert_eq!(values[16 * 17 + 16], 0.0);
     }
 
     #[test]
@@ -240,7 +197,21 @@ mod tests {
             *p = p.map(|c| c / length);
         }
         let metric = HeatGeodesicDistances::default();
-        let values = metric.compute(&sphere).unwrap();
+        let bound = metric.metric(sphere.num_vertices(), &sphere.faces).unwrap();
+        let values =
+            limp_losses::Metric::forward(&bound, &sphere.positions, &limp_losses::SourceRows::All)
+                .unwrap()
+                .distances;
+        // The metric is the one-off heat method, symmetrized, bit for bit.
+        let direct = heat_geodesics::geodesic_distances(
+            &sphere.positions,
+            &sphere.faces,
+            &heat_geodesics::Sources::All,
+            &metric.options,
+        )
+        .unwrap();
+        assert!(values.iter().zip(&direct.values).all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert_eq!(limp_losses::Metric::fingerprint(&bound), metric.fingerprint());
         let n = sphere.num_vertices();
         let (mut error, mut total) = (0.0, 0.0);
         for row in 0..n {
@@ -270,10 +241,21 @@ mod tests {
         assert!(!metric.fingerprint().contains("boundary"), "{}", metric.fingerprint());
     }
 
+    /// Caches written before the definition moved to `limp-losses` keep their key: the
+    /// default fingerprint is the one those files were written with.
+    #[test]
+    fn the_default_fingerprint_keeps_the_key_of_existing_caches() {
+        assert_eq!(
+            HeatGeodesicDistances::default().fingerprint(),
+            "heat v1 time_step=Coefficient(1.0) epsilon=0.0 robust=true \
+             poisson_regularization=1e-6 backend=Faer"
+        );
+    }
+
     #[test]
     fn euclidean_is_the_definition() {
         let mesh = grid();
-        let values = EuclideanDistances.compute(&mesh).unwrap();
+        let values = euclidean_distances(&mesh.positions);
         assert_eq!(values[15], 18f64.sqrt());
         assert_eq!(values[16 * 5 + 5], 0.0);
     }

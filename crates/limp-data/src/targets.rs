@@ -11,13 +11,12 @@
 //! ```
 //!
 //! A manifest without the table (written before it existed) has the default targets. The
-//! fingerprint is the cache key of the metric ([`MetricComputer::fingerprint`]); a manifest whose
+//! fingerprint is the cache key of the metric ([`limp_losses::Metric::fingerprint`]); a manifest whose
 //! fingerprint this build does not compute for the same options is refused, so a dataset never
 //! silently pairs its cache with another definition of the distances.
 
-use crate::{
-    CacheOutcome, DataError, Dataset, HeatGeodesicDistances, MetricComputer, TargetMatrix,
-};
+use crate::{CacheOutcome, DataError, Dataset, HeatGeodesicDistances, TargetMatrix};
+use limp_losses::HeatGeodesicMetric;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -144,13 +143,14 @@ impl Dataset {
         &self,
         indices: &[usize],
     ) -> Result<(Vec<TargetMatrix>, TargetCounts), DataError> {
-        let metric = self.target_metric();
+        let metrics = self.bound_metrics(indices)?;
         let cache = self.default_cache();
         let matrices: Vec<Result<TargetMatrix, DataError>> = indices
             .par_iter()
             .map(|&index| {
                 let name = self.manifest.shapes[index].name();
-                cache.load_or_compute(&name, &self.shape_path(index), &self.meshes[index], &metric)
+                let metric = metrics.for_shape(self, index);
+                cache.load_or_compute(&name, &self.shape_path(index), &self.meshes[index], metric)
             })
             .collect();
         let mut counts = TargetCounts::default();
@@ -170,14 +170,16 @@ impl Dataset {
 
     /// Fills the default cache with every shape's target matrix (without keeping them).
     pub fn fill_target_cache(&self) -> Result<TargetCounts, DataError> {
-        let metric = self.target_metric();
+        let indices: Vec<usize> = (0..self.len()).collect();
+        let metrics = self.bound_metrics(&indices)?;
         let cache = self.default_cache();
-        let outcomes: Vec<Result<CacheOutcome, DataError>> = (0..self.len())
-            .into_par_iter()
-            .map(|index| {
+        let outcomes: Vec<Result<CacheOutcome, DataError>> = indices
+            .par_iter()
+            .map(|&index| {
                 let name = self.manifest.shapes[index].name();
+                let metric = metrics.for_shape(self, index);
                 cache
-                    .load_or_compute(&name, &self.shape_path(index), &self.meshes[index], &metric)
+                    .load_or_compute(&name, &self.shape_path(index), &self.meshes[index], metric)
                     .map(|matrix| matrix.outcome)
             })
             .collect();
@@ -189,6 +191,44 @@ impl Dataset {
             }
         }
         Ok(counts)
+    }
+
+    /// The target metric bound to each distinct connectivity among `indices` (one for a
+    /// dataset whose shapes share their faces, as training needs).
+    fn bound_metrics(&self, indices: &[usize]) -> Result<BoundMetrics, DataError> {
+        let definition = self.target_metric();
+        let mut bound: Vec<(usize, HeatGeodesicMetric)> = Vec::new();
+        for &index in indices {
+            let faces = &self.meshes[index].faces;
+            if bound.iter().any(|(first, _)| self.meshes[*first].faces == *faces) {
+                continue;
+            }
+            let metric =
+                definition.metric(self.meshes[index].num_vertices(), faces).map_err(|error| {
+                    DataError::MetricFailed {
+                        path: self.shape_path(index),
+                        metric: definition.name().into(),
+                        message: error.to_string(),
+                    }
+                })?;
+            bound.push((index, metric));
+        }
+        Ok(BoundMetrics(bound))
+    }
+}
+
+/// The target metric per connectivity: `(first shape with those faces, metric)`.
+struct BoundMetrics(Vec<(usize, HeatGeodesicMetric)>);
+
+impl BoundMetrics {
+    fn for_shape(&self, dataset: &Dataset, index: usize) -> &HeatGeodesicMetric {
+        let faces = &dataset.meshes[index].faces;
+        let (_, metric) = self
+            .0
+            .iter()
+            .find(|(first, _)| dataset.meshes[*first].faces == *faces)
+            .expect("every shape's connectivity has its metric");
+        metric
     }
 }
 

@@ -2,9 +2,9 @@
 //! correspondence, fill and reuse the target cache, sample pairs; and the procedural writer.
 
 use limp_data::{
-    CacheOutcome, DataError, Dataset, DatasetManifest, EuclideanDistances, HeatGeodesicDistances,
-    LoadOptions, MetricComputer, PairKind, PairSampler, ProceduralOptions, ProceduralRecord,
-    RebuildReason, Split, TemplateOptions, scan_faust, write_procedural_dataset, write_shape,
+    CacheOutcome, DataError, Dataset, DatasetManifest, HeatGeodesicDistances, LoadOptions,
+    PairKind, PairSampler, ProceduralOptions, ProceduralRecord, RebuildReason, Split,
+    TemplateOptions, scan_faust, write_procedural_dataset, write_shape,
 };
 use limp_mesh::TriMesh;
 use limp_mesh::generators::octahedron;
@@ -33,9 +33,9 @@ fn faust_layout_loads_and_caches() {
     assert_eq!(dataset.manifest.shapes[2].pose, "2");
 
     let cache = dataset.default_cache();
-    let first = dataset.target_matrices(&EuclideanDistances, &cache).unwrap();
+    let first = dataset.target_matrices(&limp_losses::EuclideanMetric, &cache).unwrap();
     assert!(first.iter().all(|m| m.outcome == CacheOutcome::Built(RebuildReason::Missing)));
-    let again = dataset.target_matrices(&EuclideanDistances, &cache).unwrap();
+    let again = dataset.target_matrices(&limp_losses::EuclideanMetric, &cache).unwrap();
     assert!(again.iter().all(|m| m.outcome == CacheOutcome::Hit));
     // Entry (0, 1) of shape 12: |(1.12, 0, 0) − (−1.12, 0, 0)|, stored in f32.
     assert!((again[2].get(0, 1) - 2.24).abs() < 1e-6);
@@ -44,7 +44,7 @@ fn faust_layout_loads_and_caches() {
     write_shape(&dataset.shape_path(1), &shape(40)).unwrap();
     let edited = Dataset::load(dir.path(), &LoadOptions::default()).unwrap();
     let outcomes: Vec<CacheOutcome> = edited
-        .target_matrices(&EuclideanDistances, &cache)
+        .target_matrices(&limp_losses::EuclideanMetric, &cache)
         .unwrap()
         .iter()
         .map(|m| m.outcome)
@@ -148,7 +148,9 @@ fn procedural_dataset_is_written_loaded_and_reproducible() {
 
     // Geodesic targets through the cache: symmetric, zero on the diagonal, cached.
     let cache = dataset.default_cache();
-    let metric = HeatGeodesicDistances::default();
+    let metric = HeatGeodesicDistances::default()
+        .metric(dataset.num_vertices(), &dataset.meshes[0].faces)
+        .unwrap();
     let geodesic = cache
         .load_or_compute("style000_pose000", &dataset.shape_path(0), &dataset.meshes[0], &metric)
         .unwrap();
@@ -164,7 +166,7 @@ fn procedural_dataset_is_written_loaded_and_reproducible() {
     assert_eq!(reread.outcome, CacheOutcome::Hit);
     assert!(
         cache
-            .file_path("style000_pose000", &metric)
-            .starts_with(dir.path().join("cache").join(metric.name()))
+            .file_path("style000_pose000", limp_losses::Metric::name(&metric))
+            .starts_with(dir.path().join("cache").join(limp_losses::Metric::name(&metric)))
     );
 }

@@ -8,8 +8,8 @@ use limp_data::prepare::{
     read_kept_vertices,
 };
 use limp_data::{
-    DataError, Dataset, DatasetManifest, HeatGeodesicDistances, LoadOptions, MetricComputer,
-    ProceduralFamily, ProceduralOptions, Split, TemplateOptions, read_shape, write_shape,
+    DataError, Dataset, DatasetManifest, HeatGeodesicDistances, LoadOptions, ProceduralFamily,
+    ProceduralOptions, Split, TemplateOptions, read_shape, write_shape,
 };
 use limp_mesh::TriMesh;
 use std::path::Path;

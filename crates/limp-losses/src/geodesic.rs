@@ -44,6 +44,28 @@ impl Default for HeatGeodesicOptions {
     }
 }
 
+impl HeatGeodesicOptions {
+    /// What changes the distances, as [`Metric::fingerprint`] gives it: the heat method's
+    /// options that change values (not the panel width, the thread count or `sources`, which
+    /// picks rows, not their values), and `symmetrize = false` when off. Options added later
+    /// enter only when they are not their default, so older keys (caches of target matrices)
+    /// stay valid.
+    pub fn fingerprint(&self) -> String {
+        let heat = &self.heat;
+        let mut key = format!(
+            "heat v1 time_step={:?} epsilon={:?} robust={} poisson_regularization={:?} backend={:?}",
+            heat.time_step, heat.epsilon, heat.robust, heat.poisson_regularization, heat.backend
+        );
+        if heat.boundary != heat_geodesics::Boundary::default() {
+            key += &format!(" boundary={:?}", heat.boundary);
+        }
+        if !self.symmetrize {
+            key += " symmetrize=false";
+        }
+        key
+    }
+}
+
 /// Geodesic distances `D_g(X')` on one mesh connectivity (the faces shared by all decoded
 /// shapes), by the heat method, with their exact VJP.
 ///
@@ -116,6 +138,15 @@ impl HeatGeodesicMetric {
 impl Metric for HeatGeodesicMetric {
     fn name(&self) -> &'static str {
         "heat-geodesic"
+    }
+
+    fn fingerprint(&self) -> String {
+        HeatGeodesicOptions {
+            heat: self.heat.clone(),
+            sources: self.sources,
+            symmetrize: self.symmetrize,
+        }
+        .fingerprint()
     }
 
     fn select_rows(&self, num_vertices: usize, seed: u64) -> SourceRows {

@@ -222,8 +222,14 @@ pub trait MetricTape {
 /// Implementations hold whatever else they need (the faces for a geodesic metric) from their
 /// construction. The methods are object safe, so the terms take `&dyn Metric`.
 pub trait Metric: Send + Sync + std::fmt::Debug {
-    /// A short name for reports and errors.
+    /// A short name for reports and errors, file-name safe (a target cache keeps each
+    /// metric's matrices in a folder of this name).
     fn name(&self) -> &'static str;
+
+    /// Everything besides the positions that changes the distances (options, algorithm
+    /// version), as text: a cache of this metric's matrices is keyed by it. Options added
+    /// later should enter only when they are not their default, so that older keys stay valid.
+    fn fingerprint(&self) -> String;
 
     /// The rows evaluated for one shape of one step. The default is every row; a metric that
     /// estimates from a random subset of rows draws it from `seed`, so training is reproducible.
@@ -299,6 +305,10 @@ pub struct EuclideanMetric;
 impl Metric for EuclideanMetric {
     fn name(&self) -> &'static str {
         "euclidean"
+    }
+
+    fn fingerprint(&self) -> String {
+        "euclidean v1".into()
     }
 
     fn forward<'a>(
@@ -560,6 +570,11 @@ impl<'a> LocalEuclideanMetric<'a> {
 impl Metric for LocalEuclideanMetric<'_> {
     fn name(&self) -> &'static str {
         "local-euclidean"
+    }
+
+    /// The distances are the Euclidean ones; the mask (which pairs) is the target's.
+    fn fingerprint(&self) -> String {
+        "euclidean v1".into()
     }
 
     fn pair_mask(&self) -> Option<&LocalMask<'_>> {

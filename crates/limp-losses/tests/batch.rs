@@ -22,6 +22,10 @@ impl Metric for SampledEuclidean {
     fn name(&self) -> &'static str {
         "sampled-euclidean"
     }
+
+    fn fingerprint(&self) -> String {
+        "test SampledEuclidean".into()
+    }
     fn select_rows(&self, num_vertices: usize, seed: u64) -> SourceRows {
         SourceRows::Subset(sample_source_rows(num_vertices, self.count, seed))
     }
@@ -269,6 +273,10 @@ struct Failing;
 impl Metric for Failing {
     fn name(&self) -> &'static str {
         "failing"
+    }
+
+    fn fingerprint(&self) -> String {
+        "test Failing".into()
     }
     fn forward<'a>(
         &'a self,

@@ -173,6 +173,10 @@ impl Metric for Rows<'_> {
     fn name(&self) -> &'static str {
         "heat-rows"
     }
+
+    fn fingerprint(&self) -> String {
+        "test Rows<'_>".into()
+    }
     fn select_rows(&self, _: usize, _: u64) -> SourceRows {
         self.rows.clone()
     }

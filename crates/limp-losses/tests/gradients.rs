@@ -397,6 +397,10 @@ impl Metric for Borrowed<'_> {
     fn name(&self) -> &'static str {
         "borrowed"
     }
+
+    fn fingerprint(&self) -> String {
+        "test Borrowed<'_>".into()
+    }
     fn select_rows(&self, _: usize, _: u64) -> SourceRows {
         self.rows.clone()
     }

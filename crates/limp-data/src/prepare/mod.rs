@@ -608,7 +608,7 @@ fn write_dataset(
                 stale.push(out.join(&shape.file));
             }
             if !kept.contains(&shape.name()) {
-                stale.push(cache.file_path(&shape.name(), &metric));
+                stale.push(cache.file_path(&shape.name(), metric.name()));
             }
             for path in stale {
                 remove_if_present(&path)?;

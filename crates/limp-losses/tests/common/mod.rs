@@ -197,6 +197,10 @@ impl<M: Metric> Metric for FixedRows<M> {
         "fixed-rows"
     }
 
+    fn fingerprint(&self) -> String {
+        self.inner.fingerprint()
+    }
+
     fn select_rows(&self, _num_vertices: usize, _seed: u64) -> SourceRows {
         self.rows.clone()
     }
