@@ -1,7 +1,8 @@
 //! Criterion benches of the heat method: all-pairs forward, forward + VJP (plain and robust),
-//! and one source after prefactoring, on meshes of about 1 000, 2 500 and 7 000 vertices; and the
-//! point-cloud heat method (building the local triangulations, all-pairs forward + VJP) on the
-//! points of the 2 562-vertex icosphere.
+//! the factorization of one geometry (intrinsic flips afresh or replayed), and one source after
+//! prefactoring, on meshes of about 1 000, 2 500 and 7 000 vertices; and the point-cloud heat
+//! method (building the local triangulations, all-pairs forward + VJP) on the points of the
+//! 2 562-vertex icosphere.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -9,6 +10,7 @@ mod common;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use heat_geodesics::{
     HeatGeodesicSolver, HeatOptions, PointCloudHeatSolver, PointCloudOptions, Sources,
+    Triangulation,
 };
 
 fn bench_geodesics(c: &mut Criterion) {
@@ -36,6 +38,18 @@ fn bench_geodesics(c: &mut Criterion) {
                 },
             );
             if robust {
+                // The operators of one geometry: intrinsic flips afresh, or replayed from the
+                // reference (`Triangulation::Fixed`, whose reference is the first geometry).
+                for triangulation in [Triangulation::Delaunay, Triangulation::Fixed] {
+                    let options = HeatOptions { triangulation, ..Default::default() };
+                    let mut solver = HeatGeodesicSolver::new(n, &mesh.faces, options).unwrap();
+                    solver.prefactor(&mesh.positions).unwrap();
+                    let id = format!("prefactor_{triangulation:?}").to_lowercase();
+                    group.throughput(Throughput::Elements(n as u64));
+                    group.bench_function(BenchmarkId::new(id, n), |b| {
+                        b.iter(|| solver.prefactor(&mesh.positions).unwrap())
+                    });
+                }
                 solver.prefactor(&mesh.positions).unwrap();
                 group.throughput(Throughput::Elements(n as u64));
                 group.bench_function(BenchmarkId::new("one_source_prefactored", n), |b| {

@@ -62,6 +62,48 @@
 //! # Ok::<(), heat_geodesics::HeatError>(())
 //! ```
 //!
+//! # Optimization: one triangulation along a sequence of geometries
+//! Robust mode flips each geometry's intrinsic triangulation to Delaunay, and those flips are
+//! chosen from the geometry: where a move of the positions changes them, the distances jump
+//! (see [`HeatState::vjp`]), and an optimizer stepping through the jumps, or a finite
+//! difference across one, sees gradients that are wrong. [`Triangulation::Fixed`] keeps one
+//! triangulation instead: the flips of a reference geometry (the first one factored, or
+//! [`HeatGeodesicSolver::set_reference_geometry`]) are replayed on every later geometry while
+//! every replayed triangle stays valid, so the distances are smooth along an optimization, a
+//! training run or a shape completion, and [`HeatState::vjp`] is their derivative. Where a
+//! replayed triangle would fold or become a sliver the solver flips that geometry afresh and
+//! makes it the new reference ([`HeatGeodesicSolver::num_retriangulations`] counts those).
+//! ```
+//! use heat_geodesics::{HeatGeodesicSolver, HeatOptions, Sources, Triangulation};
+//! # let positions = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0],
+//! #                  [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
+//! # let faces = [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4],
+//! #              [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+//! let options = HeatOptions { triangulation: Triangulation::Fixed, ..Default::default() };
+//! let mut solver = HeatGeodesicSolver::new(6, &faces, options)?;
+//! let mut x = positions.to_vec();
+//! for _ in 0..3 {
+//!     // A step of gradient descent on the sum of all distances.
+//!     let (distances, state) = solver.forward(&x, &Sources::All)?;
+//!     let gradient = state.vjp(&vec![1.0; distances.values.len()])?;
+//!     for (p, g) in x.iter_mut().zip(&gradient.positions) {
+//!         (0..3).for_each(|c| p[c] -= 1e-3 * g[c]);
+//!     }
+//! }
+//! assert_eq!(solver.num_retriangulations(), 0); // one triangulation all along
+//! # Ok::<(), heat_geodesics::HeatError>(())
+//! ```
+//! A geometry costs what it costs in the Delaunay mode, within noise: the flips are a small
+//! part of a factorization (on the 1 001-vertex test scan, `prefactor` takes 0.62 ms replayed
+//! and 0.55 ms flipped afresh, on a loaded 2-core machine), and a replay keeps the operators'
+//! sparsity pattern, so no symbolic analysis is redone while it lasts. The price is accuracy
+//! away from the reference: the replayed triangulation is no longer Delaunay, and its
+//! distances drift from robust mode's towards plain mode's as the geometry moves (on the
+//! 1 001-vertex test scan, random moves of 1e-4 and 1e-3 per coordinate leave them 1.2e-4 and
+//! 3.4e-4 from the Delaunay mode's, mean relative, against plain mode's 1.6e-2; a move of 1e-2
+//! re-triangulates). Set a new reference now and then (once per epoch, or per outer iteration
+//! of a shape completion) to keep it close to Delaunay.
+//!
 //! # What it computes
 //! For sources `E` (columns of the identity for vertex sources; a point of a face puts its
 //! barycentric weights on the face's corners, and a set of points is one column holding all
@@ -90,7 +132,8 @@
 //! - One-off functions: [`distance_from`], [`distance_from_points`], [`geodesic_distances`].
 //! - [`SurfacePoint`]: a vertex or a point of a face (barycentric coordinates).
 //! - [`Positions`]: `f64` or `f32` triples (and nalgebra types with the `nalgebra` feature).
-//! - [`HeatOptions`] (with [`TimeStep`], [`Boundary`], [`CholeskyBackend`]), [`HeatError`].
+//! - [`HeatOptions`] (with [`TimeStep`], [`Boundary`], [`Triangulation`],
+//!   [`CholeskyBackend`]), [`HeatError`].
 //! - [`PointCloudHeatSolver`]: the heat method on a point cloud without faces, through the
 //!   union of the local Delaunay triangulations of the `k` nearest neighbours (Sharp & Crane
 //!   2020), fixed from reference positions; [`PointCloudHeatSolver::forward`] then
@@ -147,7 +190,12 @@
 //! - Distances are the heat method's approximation (about 1 % mean error on a 2 562-vertex
 //!   sphere at `t = h²`), not exact geodesics; they are not symmetric unless `symmetrize`.
 //! - The VJP is exact for the computed distances; through the intrinsic flips it holds the
-//!   flip sequence fixed (the distances are only piecewise smooth where it changes).
+//!   flip sequence fixed. With [`Triangulation::Delaunay`] (the default) the distances are
+//!   only piecewise smooth, jumping where the flips change (see [`HeatState::vjp`]);
+//!   [`Triangulation::Fixed`] is smooth between re-triangulations, and jumps at each of them.
+//! - [`Triangulation::Fixed`] follows one sequence of geometries per solver: a solver shared
+//!   by unrelated shapes (a pool serving a batch) replays one shape's flips on another and
+//!   re-triangulates often. Keep one solver per trajectory.
 //! - Memory of [`HeatGeodesicSolver::forward`]: three `n × k` f64 arrays (distances, `U`, `Φ`),
 //!   four with [`Boundary::Averaged`] on a mesh with boundary (and `U_D`). An all-pairs
 //!   matrix of a 27 894-vertex mesh alone is 6.2 GB: callers with large meshes ask for source
@@ -188,7 +236,9 @@ mod sources;
 pub use cholesky::{CholeskyBackend, FactorizationError};
 pub use error::{HeatError, HeatSystem};
 pub use memory::gradient_buffer;
-pub use options::{Boundary, DistanceMatrix, HeatGradient, HeatOptions, Sources, TimeStep};
+pub use options::{
+    Boundary, DistanceMatrix, HeatGradient, HeatOptions, Sources, TimeStep, Triangulation,
+};
 pub use point_cloud::{
     PointCloudError, PointCloudHeatSolver, PointCloudOptions, PointCloudState,
     point_cloud_distances,

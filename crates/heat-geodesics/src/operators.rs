@@ -8,9 +8,9 @@ use crate::error::{HeatError, HeatSystem};
 use crate::faces::{FaceBars, FaceData};
 use crate::options::{HeatOptions, TimeStep};
 use mesh_calculus::{
-    EdgeTopology, IntrinsicDelaunay, LaplacianAssembly, corner_cotans, corner_cotans_vjp,
-    corner_lengths_from_edges, corner_lengths_from_edges_vjp, face_areas, face_areas_vjp,
-    face_hat_gradients, face_hat_gradients_vjp, lumped_mass, lumped_mass_vjp,
+    EdgeTopology, IntrinsicDelaunay, LaplacianAssembly, REPLAY_MARGIN, corner_cotans,
+    corner_cotans_vjp, corner_lengths_from_edges, corner_lengths_from_edges_vjp, face_areas,
+    face_areas_vjp, face_hat_gradients, face_hat_gradients_vjp, lumped_mass, lumped_mass_vjp,
     validate_corner_lengths,
 };
 use std::sync::Arc;
@@ -173,6 +173,9 @@ pub(crate) struct Operators {
     pub face_edges: Vec<[u32; 3]>,
     pub corner_lengths: Vec<[f64; 3]>,
     pub delaunay: Option<IntrinsicDelaunay>,
+    /// Whether `delaunay` is a replay of a reference's flips ([`crate::Triangulation::Fixed`])
+    /// rather than flipped from these lengths.
+    pub replayed: bool,
     pub areas: Vec<f64>,
     /// `areas` and the hat gradients `∇φ_c` in the panel kernels' face order.
     pub panel_areas: Vec<f64>,
@@ -206,7 +209,10 @@ impl Operators {
     /// Builds the operators of `edge_lengths` on `faces` (described by `topology`) and factors
     /// both systems (three with `boundary`, the boundary vertices of
     /// [`crate::Boundary::Averaged`]). `cache` is reused when its pattern matches the
-    /// triangulation; it must have been built with the same `boundary`.
+    /// triangulation; it must have been built with the same `boundary`. In robust mode,
+    /// `reference` (flipped from an earlier geometry of `topology`) is replayed on these lengths
+    /// where the replay is valid, and these lengths are flipped afresh where it is not or where
+    /// there is none.
     pub fn build(
         num_vertices: usize,
         topology: &EdgeTopology,
@@ -215,6 +221,7 @@ impl Operators {
         options: &HeatOptions,
         boundary: Option<&[bool]>,
         cache: Option<PatternCache>,
+        reference: Option<&IntrinsicDelaunay>,
     ) -> Result<Self, HeatError> {
         // === Input geometry: reject degenerate faces of the input by their own index.
         let input_corner_lengths = corner_lengths_from_edges(&topology.face_edges, edge_lengths);
@@ -225,10 +232,22 @@ impl Operators {
             TimeStep::Absolute(t) => t,
         };
 
-        // === Triangulation: the input, or its intrinsic Delaunay flip.
+        // === Triangulation: the input, a replay of the reference's flips, or the intrinsic
+        // Delaunay flip of these lengths.
+        let mut replayed = false;
         let (delaunay, triangulation_faces, face_edges, corner_lengths) = if options.robust {
-            let delaunay = IntrinsicDelaunay::new(topology, faces, edge_lengths)
-                .map_err(HeatError::IntrinsicDelaunay)?;
+            let replay = match reference {
+                Some(reference) => reference
+                    .replay(topology, edge_lengths, REPLAY_MARGIN)
+                    .map_err(HeatError::IntrinsicDelaunay)?,
+                None => None,
+            };
+            replayed = replay.is_some();
+            let delaunay = match replay {
+                Some(replay) => replay,
+                None => IntrinsicDelaunay::new(topology, faces, edge_lengths)
+                    .map_err(HeatError::IntrinsicDelaunay)?,
+            };
             let corner_lengths = delaunay.corner_lengths();
             validate_corner_lengths(&corner_lengths).map_err(HeatError::IntrinsicDelaunay)?;
             let flipped_faces = delaunay.faces.clone();
@@ -289,6 +308,7 @@ impl Operators {
             face_edges,
             corner_lengths,
             delaunay,
+            replayed,
             areas,
             panel_areas,
             panel_hat_gradients,
@@ -395,7 +415,8 @@ mod tests {
         options: &HeatOptions,
         bars: (&[f64], &[f64], &FaceBars),
     ) -> (f64, usize) {
-        let operators = Operators::build(6, topology, faces, lengths, options, None, None).unwrap();
+        let operators =
+            Operators::build(6, topology, faces, lengths, options, None, None, None).unwrap();
         let diagonal = operators.pattern.assembly.diagonal_slots().to_vec();
         let mut poisson = operators.stiffness.clone();
         let mut heat: Vec<f64> = operators.stiffness.iter().map(|s| operators.time * s).collect();
@@ -432,7 +453,8 @@ mod tests {
         ];
         for options in variants {
             let reference =
-                Operators::build(6, &topology, &faces, &lengths, &options, None, None).unwrap();
+                Operators::build(6, &topology, &faces, &lengths, &options, None, None, None)
+                    .unwrap();
             let mut state = 11;
             let nnz = reference.stiffness.len();
             let poisson_bar: Vec<f64> = (0..nnz).map(|_| unit_random(&mut state) - 0.5).collect();

@@ -34,6 +34,36 @@ pub enum Boundary {
     Averaged,
 }
 
+/// Which intrinsic triangulation robust mode builds the operators on, from one geometry to the
+/// next. Plain mode (`robust: false`) always uses the input triangulation, which is smooth in
+/// the positions already; this choice has no effect there.
+///
+/// This is based on: Sharp, Soliman, Crane, "Navigating Intrinsic Triangulations" (SIGGRAPH
+/// 2019); the replay of a flip sequence is this crate's.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Triangulation {
+    /// The intrinsic Delaunay triangulation of every geometry, flipped from its own edge
+    /// lengths (the default): the most accurate operators, but the flips are chosen from the
+    /// geometry, so the distances jump where a move of the positions changes them (see
+    /// [`crate::HeatState::vjp`]).
+    #[default]
+    Delaunay,
+    /// One triangulation kept along a sequence of geometries, for optimization, training and
+    /// shape completion: the flips of a reference geometry (the first one the solver factors,
+    /// or [`crate::HeatGeodesicSolver::set_reference_geometry`]) are replayed on the edge
+    /// lengths of every later geometry, in the same order, so the distances are smooth in the
+    /// positions and [`crate::HeatState::vjp`] is their derivative across what would be a flip
+    /// change of [`Triangulation::Delaunay`]. When a replayed triangle would be invalid (a
+    /// flip's quad no longer convex, or a triangle, flipped or not, thinner than
+    /// [`mesh_calculus::REPLAY_MARGIN`]), the geometry is flipped to Delaunay afresh and
+    /// becomes the new reference ([`crate::HeatGeodesicSolver::num_retriangulations`] counts
+    /// those). On the reference geometry itself the result is that of `Delaunay`, bit for bit;
+    /// away from it the replayed triangulation is no longer Delaunay, and its accuracy drifts
+    /// from robust mode's towards plain mode's as the geometry does.
+    Fixed,
+}
+
 /// Options of the heat method. Build with `HeatOptions { robust: false, ..Default::default() }`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeatOptions {
@@ -47,6 +77,9 @@ pub struct HeatOptions {
     /// Intrinsic Delaunay triangulation by edge flips before building the operators (default
     /// `true`). Plain cotan operators give large errors on meshes with obtuse triangles.
     pub robust: bool,
+    /// In robust mode, whether the flips are chosen afresh for every geometry or replayed from
+    /// a reference geometry (default [`Triangulation::Delaunay`]; see [`Triangulation`]).
+    pub triangulation: Triangulation,
     /// δ of the Poisson system `P = S + (δ / A) M`, `A` = total area (default `1e-6`). `S`
     /// alone is singular (constants); this makes P definite while perturbing distances by
     /// about δ / (λ₁ A) relative (λ₁ = first nonzero eigenvalue, λ₁A ≈ 25 on a sphere), and
@@ -72,6 +105,7 @@ impl Default for HeatOptions {
             time_step: TimeStep::Coefficient(1.0),
             epsilon: 0.0,
             robust: true,
+            triangulation: Triangulation::Delaunay,
             poisson_regularization: 1e-6,
             symmetrize: false,
             chunk_columns: 32,

@@ -13,10 +13,13 @@ use crate::faces::{
 };
 use crate::memory::try_zeroed_values;
 use crate::operators::Operators;
-use crate::options::{Boundary, DistanceMatrix, HeatGradient, HeatOptions, Sources};
+use crate::options::{Boundary, DistanceMatrix, HeatGradient, HeatOptions, Sources, Triangulation};
 use crate::positions::Positions;
 use crate::sources::{Columns, Corner, Shift, SurfacePoint, column_shifts, shift_of};
-use mesh_calculus::{EdgeTopology, edge_lengths, edge_lengths_vjp};
+use mesh_calculus::{
+    EdgeTopology, IntrinsicDelaunay, corner_lengths_from_edges, edge_lengths, edge_lengths_vjp,
+    validate_corner_lengths,
+};
 use rayon::prelude::*;
 use std::sync::Arc;
 
@@ -25,7 +28,10 @@ use std::sync::Arc;
 /// Built once per connectivity (edge topology, sparsity pattern, symbolic factorizations); each
 /// call with new positions refactors numerically. In robust mode the intrinsic Delaunay flips
 /// may change the operators' connectivity between geometries; the symbolic analysis is then
-/// redone for the new pattern only.
+/// redone for the new pattern only. With [`Triangulation::Fixed`] the solver keeps the flips of
+/// a reference geometry and replays them on later ones
+/// ([`HeatGeodesicSolver::set_reference_geometry`],
+/// [`HeatGeodesicSolver::num_retriangulations`]).
 #[derive(Debug)]
 pub struct HeatGeodesicSolver {
     num_vertices: usize,
@@ -42,6 +48,12 @@ pub struct HeatGeodesicSolver {
     recycled: Arc<RecycledPanels>,
     /// Operators of the last geometry (for [`HeatGeodesicSolver::solve`]) and their pattern.
     current: Option<Arc<Operators>>,
+    /// [`Triangulation::Fixed`]: the triangulation flipped from the reference geometry, whose
+    /// flips are replayed on later geometries.
+    reference: Option<IntrinsicDelaunay>,
+    /// [`Triangulation::Fixed`]: how many geometries were flipped afresh because a replay of
+    /// the reference was invalid.
+    retriangulations: usize,
 }
 
 impl HeatGeodesicSolver {
@@ -92,6 +104,8 @@ impl HeatGeodesicSolver {
             pool,
             recycled: Arc::default(),
             current: None,
+            reference: None,
+            retriangulations: 0,
         })
     }
 
@@ -123,6 +137,8 @@ impl HeatGeodesicSolver {
             pool,
             recycled: Arc::default(),
             current: None,
+            reference: None,
+            retriangulations: 0,
         })
     }
 
@@ -146,6 +162,54 @@ impl HeatGeodesicSolver {
         self.current.as_ref().and_then(|o| o.delaunay.as_ref()).map_or(0, |d| d.num_flips)
     }
 
+    /// How many times [`Triangulation::Fixed`] found a replayed triangulation invalid (a flip's
+    /// quad no longer convex, or a triangle thinner than [`mesh_calculus::REPLAY_MARGIN`]) and
+    /// flipped the geometry afresh, making it the new reference. The distances may jump at each
+    /// of those geometries, as they do at a flip change of [`Triangulation::Delaunay`]; between
+    /// them they are smooth. The first reference does not count. Always 0 in the other modes.
+    pub fn num_retriangulations(&self) -> usize {
+        self.retriangulations
+    }
+
+    /// Makes `positions` the reference geometry of [`Triangulation::Fixed`]: its intrinsic
+    /// Delaunay flips are computed now and replayed on every later geometry (while the replay
+    /// is valid), in place of those of the first geometry factored. Nothing is factored; the
+    /// current geometry, if any, keeps its operators. Re-anchoring like this (once per epoch,
+    /// or per outer iteration of a shape completion) keeps the replayed triangulation close to
+    /// Delaunay while the distances stay smooth within each stretch.
+    ///
+    /// # Errors
+    /// [`HeatError::InvalidOption`] (`triangulation`) unless the options are robust with
+    /// [`Triangulation::Fixed`]; [`HeatError::PositionCountMismatch`],
+    /// [`HeatError::NonFinitePosition`], [`HeatError::DegenerateFace`],
+    /// [`HeatError::IntrinsicDelaunay`].
+    pub fn set_reference_geometry<P: Positions + ?Sized>(
+        &mut self,
+        positions: &P,
+    ) -> Result<(), HeatError> {
+        if !self.replays_flips() {
+            return Err(HeatError::InvalidOption {
+                name: "triangulation",
+                reason: "a reference geometry needs robust mode with Triangulation::Fixed".into(),
+            });
+        }
+        let positions = positions.to_f64_positions();
+        self.check_positions(&positions)?;
+        let lengths = edge_lengths(&positions, &self.topology.edges);
+        let input = corner_lengths_from_edges(&self.topology.face_edges, &lengths);
+        validate_corner_lengths(&input).map_err(HeatError::from_input)?;
+        let delaunay = IntrinsicDelaunay::new(&self.topology, &self.faces, &lengths)
+            .map_err(HeatError::IntrinsicDelaunay)?;
+        self.reference = Some(delaunay);
+        Ok(())
+    }
+
+    /// Whether the options replay a reference's flips ([`Triangulation::Fixed`] in robust
+    /// mode).
+    fn replays_flips(&self) -> bool {
+        self.options.robust && self.options.triangulation == Triangulation::Fixed
+    }
+
     /// Heat time step `t` of the current geometry, if any.
     pub fn time_step(&self) -> Option<f64> {
         self.current.as_ref().map(|o| o.time)
@@ -166,17 +230,22 @@ impl HeatGeodesicSolver {
         self.prefactor_f64(&positions.to_f64_positions())
     }
 
-    fn prefactor_f64(&mut self, positions: &[[f64; 3]]) -> Result<(), HeatError> {
-        let num_vertices = self.num_vertices();
-        if positions.len() != num_vertices {
+    fn check_positions(&self, positions: &[[f64; 3]]) -> Result<(), HeatError> {
+        if positions.len() != self.num_vertices {
             return Err(HeatError::PositionCountMismatch {
-                expected: num_vertices,
+                expected: self.num_vertices,
                 found: positions.len(),
             });
         }
         if let Some(vertex) = positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
             return Err(HeatError::NonFinitePosition { vertex });
         }
+        Ok(())
+    }
+
+    fn prefactor_f64(&mut self, positions: &[[f64; 3]]) -> Result<(), HeatError> {
+        let num_vertices = self.num_vertices();
+        self.check_positions(positions)?;
         let lengths = edge_lengths(positions, &self.topology.edges);
         // Reuse the previous factorizations' buffers when nobody else holds them, else start
         // fresh ones that share the symbolic analysis.
@@ -192,7 +261,16 @@ impl HeatGeodesicSolver {
             &self.options,
             self.boundary.as_deref(),
             cache,
+            if self.replays_flips() { self.reference.as_ref() } else { None },
         )?;
+        if self.replays_flips() && !operators.replayed {
+            // Flipped afresh: the first reference, or a re-triangulation where the replay of
+            // the reference was invalid. Either way this geometry is the reference now.
+            if self.reference.is_some() {
+                self.retriangulations += 1;
+            }
+            self.reference = operators.delaunay.clone();
+        }
         self.current = Some(Arc::new(operators));
         Ok(())
     }
@@ -898,14 +976,28 @@ impl HeatState {
     /// `TimeStep::Coefficient` mode and the intrinsic flips (piecewise: the flip sequence is
     /// held fixed).
     ///
-    /// **In robust mode the distances are only piecewise smooth in the positions.** The
-    /// intrinsic Delaunay flips are chosen from the geometry, so where a move of the positions
-    /// changes the flip sequence the distances jump (on a 1 000-vertex scan: the summed
-    /// distances move by about 4e-5 relative as one more edge is flipped). This product is the
-    /// exact derivative of the piece the forward pass was on; a finite difference whose step
-    /// crosses a flip change does not agree with it, and an optimizer that takes steps across
-    /// such changes sees the jumps. Plain mode (`robust: false`) has no flips and is smooth
-    /// wherever the triangles stay non-degenerate.
+    /// **With [`Triangulation::Delaunay`] (the default of robust mode) the distances are
+    /// only piecewise smooth in the positions.** The intrinsic Delaunay flips are chosen from
+    /// each geometry. Where a move of the positions changes the triangulation they reach — an
+    /// edge whose two opposite angles sum to π (its quad's four vertices on one circle) is
+    /// flipped on one side and not on the other — the distances jump: the cotan stiffness `S`
+    /// is continuous there (both diagonals of such a quad give the same weights), but the
+    /// lumped mass `M` and the per-face gradients of the quad's two triangles are not. Such
+    /// changes are dense: on the decimated 1 001-vertex bumpy sphere of the tests, the
+    /// Delaunay triangulations of two geometries a random move of 1e-4 per coordinate apart
+    /// differ in 4 edges. Along one random direction there, the summed all-pairs distances
+    /// (1.55e6) jump by 8.3 (5.4e-6 relative) as the flip count goes 657 → 658, and central
+    /// differences across that change are off by 130 % with a step of 1e-4 and by 1 200 %
+    /// with 1e-5. This product is the exact derivative of the piece the forward pass was on
+    /// (the flip sequence held fixed): a true gradient almost everywhere, but an optimizer
+    /// stepping across a change, or a finite difference straddling one, sees the jump.
+    ///
+    /// [`Triangulation::Fixed`] replays the flips of a reference geometry instead of choosing
+    /// them, so the distances are smooth and this product is their derivative across such
+    /// changes: on the same direction, central differences of step 1e-4 agree with it to
+    /// 6e-5 (1e-5: 6e-7, the O(ε²) truncation). It jumps only where it re-triangulates
+    /// ([`HeatGeodesicSolver::num_retriangulations`]). Plain mode (`robust: false`) has no
+    /// flips and is smooth wherever the triangles stay non-degenerate.
     ///
     /// Distances clamped at zero and infinite distances (between components) are constants:
     /// their entries of `distances_bar` are ignored. A loss over infinite distances is itself

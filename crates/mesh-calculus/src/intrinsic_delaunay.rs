@@ -28,6 +28,14 @@ const NO_SIDE: u32 = u32::MAX;
 /// and forth. Cotangents are scale-free, so an absolute tolerance suits every mesh scale.
 pub const DELAUNAY_TOLERANCE: f64 = 1e-13;
 
+/// The quality margin of a replayed triangulation ([`IntrinsicDelaunay::replay`]): it is kept
+/// while each of its triangles, of sides `a, b, c` and semi-perimeter `s`, has
+/// `(s − max(a, b, c)) / s` (1/3 when equilateral, 0 when degenerate) above it. At `1e-3` a
+/// triangle is a sliver with an angle of about 172° or 0.1°, whose cotangents reach hundreds:
+/// still a valid triangle that the operators can be built on, but a geometry this far from the
+/// recorded one deserves flips of its own. Scale-free, like the quality it bounds.
+pub const REPLAY_MARGIN: f64 = 1e-3;
+
 /// Options of [`IntrinsicDelaunay::with_options`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IntrinsicDelaunayOptions {
@@ -186,6 +194,107 @@ impl IntrinsicDelaunay {
         })
     }
 
+    /// Replays this triangulation's flips, in their recorded order, on new lengths of the same
+    /// input mesh: the result has the same faces and face edges, and the length of every
+    /// flipped edge is recomputed from the new lengths by the planar layout of its quad, flip
+    /// after flip. No flip is chosen from the new geometry, so wherever the replay is valid the
+    /// replayed lengths are a smooth function of the input lengths (a fresh
+    /// [`IntrinsicDelaunay::new`] jumps where its flip sequence changes). The result need not
+    /// be Delaunay; its tape holds the new lengths, so its
+    /// [`IntrinsicDelaunay::edge_lengths_vjp`] is the exact derivative of the replay. On the
+    /// lengths this triangulation was flipped from, the replay gives the same bits.
+    ///
+    /// A replayed flip is valid when its quad is strictly convex (the new edge crosses the old
+    /// one between its endpoints, so the two new triangles tile the old pair: the replay is
+    /// still a triangulation of the same surface) and both new triangles have a quality
+    /// `(s − max side) / s` above `margin` (see [`REPLAY_MARGIN`]); so must every triangle of
+    /// the result, flipped or not. A triangle is held to the smaller of `margin` and half its
+    /// quality in this triangulation, so that a replay close to the recorded lengths always
+    /// succeeds, also where the recorded triangle is already thin.
+    ///
+    /// Returns `Ok(None)` where a replayed triangle is invalid: the new lengths need flips of
+    /// their own.
+    /// `topology` must be the one this triangulation was flipped from (`EdgeTopology::new(_,
+    /// faces)` of the same input faces).
+    ///
+    /// # Errors
+    /// As [`IntrinsicDelaunay::with_options`] for the new lengths:
+    /// [`CalculusError::FaceCountMismatch`], [`CalculusError::EdgeCountMismatch`],
+    /// [`CalculusError::InvalidEdgeLength`], [`CalculusError::DegenerateFace`] (a face of the
+    /// input).
+    pub fn replay(
+        &self,
+        topology: &EdgeTopology,
+        edge_lengths: &[f64],
+        margin: f64,
+    ) -> Result<Option<Self>, CalculusError> {
+        // === Preconditions, as for a fresh flip
+        if topology.face_edges.len() != self.faces.len() {
+            return Err(CalculusError::FaceCountMismatch {
+                expected: self.faces.len(),
+                found: topology.face_edges.len(),
+            });
+        }
+        if edge_lengths.len() != self.edge_lengths.len() {
+            return Err(CalculusError::EdgeCountMismatch {
+                expected: self.edge_lengths.len(),
+                found: edge_lengths.len(),
+            });
+        }
+        if let Some(edge) = edge_lengths.iter().position(|l| !(l.is_finite() && *l > 0.0)) {
+            return Err(CalculusError::InvalidEdgeLength { edge, length: edge_lengths[edge] });
+        }
+        validate_corner_lengths(&crate::geometry::corner_lengths_from_edges(
+            &topology.face_edges,
+            edge_lengths,
+        ))?;
+
+        // === The recorded flips, in order, on the new lengths
+        let required = |recorded: [f64; 3]| margin.min(0.5 * triangle_quality(recorded));
+        let mut lengths = edge_lengths.to_vec();
+        let mut tape = Vec::with_capacity(self.tape.len());
+        for recorded in &self.tape {
+            let [a, b, c, d] = recorded.outer;
+            let old_lengths = [
+                lengths[recorded.edge as usize],
+                lengths[a as usize],
+                lengths[b as usize],
+                lengths[c as usize],
+                lengths[d as usize],
+            ];
+            let new_length = flipped_length(old_lengths);
+            let recorded_length = flipped_length(recorded.old_lengths);
+            let [_, ra, rb, rc, rd] = recorded.old_lengths;
+            let [_, na, nb, nc, nd] = old_lengths;
+            // The new triangles (k, i, l) and (l, j, k), as `flip_if_not_delaunay` lays them out.
+            let valid = new_length.is_finite()
+                && quad_is_convex(old_lengths)
+                && triangle_quality([nc, new_length, nb]) > required([rc, recorded_length, rb])
+                && triangle_quality([na, new_length, nd]) > required([ra, recorded_length, rd]);
+            if !valid {
+                // Loop exit: this flip would fold the triangulation or make a sliver.
+                return Ok(None);
+            }
+            lengths[recorded.edge as usize] = new_length;
+            tape.push(Flip { edge: recorded.edge, outer: recorded.outer, old_lengths });
+        }
+        // Loop exit: every recorded flip was replayed.
+
+        // === Every triangle of the result, the input's unflipped ones included
+        let recorded = self.corner_lengths();
+        let replayed = crate::geometry::corner_lengths_from_edges(&self.face_edges, &lengths);
+        if recorded.iter().zip(&replayed).any(|(&r, &l)| triangle_quality(l) <= required(r)) {
+            return Ok(None);
+        }
+        Ok(Some(Self {
+            faces: self.faces.clone(),
+            face_edges: self.face_edges.clone(),
+            edge_lengths: lengths,
+            num_flips: tape.len(),
+            tape,
+        }))
+    }
+
     /// Per-face corner lengths of the flipped triangulation
     /// (`corner_lengths[f][c] = edge_lengths[face_edges[f][c]]`).
     pub fn corner_lengths(&self) -> Vec<[f64; 3]> {
@@ -341,6 +450,26 @@ pub(crate) fn flipped_length(lengths: [f64; 5]) -> f64 {
     let dx = (b * b - a * a + d * d - c * c) / (2.0 * l);
     let dy = 2.0 * (triangle_area([l, a, b]) + triangle_area([l, c, d])) / l;
     dx.hypot(dy)
+}
+
+/// Whether the quad of [`flipped_length`]'s layout is strictly convex at `i` and `j`: its
+/// diagonal kl crosses the axis strictly between `i = (0, 0)` and `j = (L, 0)`. With k at
+/// height `2A_ijk/L` and l at depth `2A_jil/L`, the crossing is at the fraction
+/// `A_ijk / (A_ijk + A_jil)` of the way from k to l.
+fn quad_is_convex(lengths: [f64; 5]) -> bool {
+    let [l, a, b, c, d] = lengths;
+    let kx = (l * l + b * b - a * a) / (2.0 * l);
+    let lx = (l * l + c * c - d * d) / (2.0 * l);
+    let (above, below) = (triangle_area([l, a, b]), triangle_area([l, c, d]));
+    let x = kx + (lx - kx) * (above / (above + below));
+    0.0 < x && x < l
+}
+
+/// `(s − max side) / s`, `s` the semi-perimeter: 1/3 for an equilateral triangle, 0 for a
+/// degenerate one, negative when the triangle inequality fails.
+fn triangle_quality(l: [f64; 3]) -> f64 {
+    let s = 0.5 * (l[0] + l[1] + l[2]);
+    (s - l[0].max(l[1]).max(l[2])) / s
 }
 
 /// Partial derivatives of [`flipped_length`] with respect to its five inputs.

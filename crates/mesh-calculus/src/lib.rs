@@ -16,7 +16,9 @@
 //!   connectivity; values are refilled per geometry by one loop over the faces, with the VJP of
 //!   the refill.
 //! - [`GradientAssembly`]: the same for the intrinsic gradient `G` and the weak divergence.
-//! - [`IntrinsicDelaunay`]: intrinsic Delaunay flips on edge lengths with a tape and its VJP.
+//! - [`IntrinsicDelaunay`]: intrinsic Delaunay flips on edge lengths with a tape and its VJP;
+//!   [`IntrinsicDelaunay::replay`] re-applies a tape's flips to new lengths of the same mesh
+//!   (smooth in them while every replayed triangle stays valid, see [`REPLAY_MARGIN`]).
 //! - [`IntrinsicMollification`]: Sharp & Crane's uniform length shift that keeps
 //!   near-degenerate faces away from zero area, with its VJP.
 //! - [`CalculusError`]: what can be wrong with the caller's data, naming the face/edge/vertex.
@@ -80,6 +82,8 @@
 //! - Intrinsic Delaunay makes every interior cotan weight non-negative; a boundary edge facing
 //!   an obtuse angle keeps its negative weight (fixing it needs vertex insertion, not flips), so
 //!   the maximum principle holds on closed meshes and away from such boundary edges.
+//! - [`IntrinsicDelaunay::replay`] keeps the recorded combinatorics, so its result need not be
+//!   Delaunay; a refused replay (`Ok(None)`) leaves the caller to flip the new lengths afresh.
 //! - The mixed Voronoi dual area has no VJP (the project's mass is barycentric).
 //! - Single-threaded: callers parallelize over shapes.
 #![deny(missing_docs)]
@@ -104,7 +108,9 @@ pub use geometry::{
     validate_corner_lengths,
 };
 pub use gradient_assembly::GradientAssembly;
-pub use intrinsic_delaunay::{DELAUNAY_TOLERANCE, IntrinsicDelaunay, IntrinsicDelaunayOptions};
+pub use intrinsic_delaunay::{
+    DELAUNAY_TOLERANCE, IntrinsicDelaunay, IntrinsicDelaunayOptions, REPLAY_MARGIN,
+};
 pub use laplacian::{LaplacianAssembly, cotan_laplacian, intrinsic_cotan_laplacian};
 pub use mass::{DualAreaKind, lumped_mass, lumped_mass_vjp, vertex_dual_areas};
 pub use mollification::{DEFAULT_MOLLIFY_FACTOR, IntrinsicMollification};

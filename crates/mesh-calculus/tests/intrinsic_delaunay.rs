@@ -1,5 +1,7 @@
 //! Intrinsic Delaunay flips: the Delaunay condition and the maximum principle afterwards, no-op
-//! on Delaunay input, Δ-complex output, and the tape's VJP against central finite differences.
+//! on Delaunay input, Δ-complex output, the tape's VJP against central finite differences, and
+//! the replay of a tape on new lengths (same bits on its own lengths, smooth nearby, refused
+//! where a flip would fold or make a sliver).
 
 mod common;
 
@@ -157,6 +159,134 @@ proptest! {
         prop_assert!((finite_difference - analytic).abs() <= 1e-6 * magnitude + 1e-9,
             "{finite_difference} vs {analytic}");
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    #[test]
+    fn a_replayed_tape_is_exact_on_its_lengths_and_smooth_near_them(
+        mesh in stretched_mesh(),
+        seed in any::<u64>(),
+    ) {
+        let (topology, lengths) = setup(&mesh);
+        let delaunay = IntrinsicDelaunay::new(&topology, &mesh.faces, &lengths).unwrap();
+        let replay = |lengths: &[f64]| {
+            delaunay.replay(&topology, lengths, REPLAY_MARGIN).unwrap().expect("a valid replay")
+        };
+        // On the recorded lengths: the same triangulation and the same VJP, bit for bit.
+        let same = replay(&lengths);
+        prop_assert_eq!(&same.faces, &delaunay.faces);
+        prop_assert_eq!(&same.face_edges, &delaunay.face_edges);
+        prop_assert_eq!(&same.edge_lengths, &delaunay.edge_lengths);
+        prop_assert_eq!(same.num_flips, delaunay.num_flips);
+        let mut rng = Rng::new(seed);
+        let weights = rng.vector(lengths.len());
+        prop_assert_eq!(same.edge_lengths_vjp(&weights), delaunay.edge_lengths_vjp(&weights));
+
+        // Nearby, the replay is smooth, whether or not fresh flips would change their sequence
+        // (no prop_assume here, unlike the fresh flips' check above).
+        let delta = rng.vector(lengths.len());
+        let h = 1e-6 * lengths.iter().fold(0.0f64, |m, &l| m.max(l));
+        let shifted = |sign: f64| -> Vec<f64> {
+            lengths.iter().zip(&delta).map(|(l, d)| l + sign * h * d).collect()
+        };
+        let (plus, minus) = (replay(&shifted(1.0)), replay(&shifted(-1.0)));
+        let gradient = same.edge_lengths_vjp(&weights);
+        let finite_difference =
+            (dot(&weights, &plus.edge_lengths) - dot(&weights, &minus.edge_lengths)) / (2.0 * h);
+        let analytic = dot(&gradient, &delta);
+        let magnitude: f64 = gradient.iter().zip(&delta).map(|(g, d)| (g * d).abs()).sum();
+        prop_assert!((finite_difference - analytic).abs() <= 1e-6 * magnitude + 1e-9,
+            "{finite_difference} vs {analytic}");
+        // Where the fresh flips keep their sequence, the replay is them, bit for bit.
+        let fresh = IntrinsicDelaunay::new(&topology, &mesh.faces, &shifted(1.0)).unwrap();
+        if fresh.faces == delaunay.faces && fresh.num_flips == delaunay.num_flips {
+            prop_assert_eq!(&fresh.edge_lengths, &plus.edge_lengths);
+        }
+    }
+}
+
+/// The unit rhombus `[0, 1, 2], [0, 2, 3]` with the long diagonal `[0, 2]` of length √3 (120°
+/// opposite it), flipped once, with its topology and the index of the diagonal.
+fn flipped_rhombus() -> (EdgeTopology, IntrinsicDelaunay, usize) {
+    let faces = [[0, 1, 2], [0, 2, 3]];
+    let topology = EdgeTopology::new(4, &faces).unwrap();
+    let diagonal = topology.edges.iter().position(|&e| e == [0, 2]).unwrap();
+    let mut lengths = vec![1.0; topology.num_edges()];
+    lengths[diagonal] = 3.0f64.sqrt();
+    let delaunay = IntrinsicDelaunay::new(&topology, &faces, &lengths).unwrap();
+    assert_eq!(delaunay.num_flips, 1);
+    (topology, delaunay, diagonal)
+}
+
+/// Edge lengths of the kite with vertex 0 at the origin, 2 at `(2, 0)`, 1 and 3 at angle
+/// `±angle` from the axis at unit distance from 0 (in the rhombus' edge order).
+fn kite(topology: &EdgeTopology, angle: f64) -> Vec<f64> {
+    let (sin, cos) = angle.sin_cos();
+    let positions = [[0.0, 0.0, 0.0], [cos, sin, 0.0], [2.0, 0.0, 0.0], [cos, -sin, 0.0]];
+    edge_lengths(&positions, &topology.edges)
+}
+
+#[test]
+fn a_replay_that_would_fold_the_triangulation_is_refused() {
+    let (topology, delaunay, diagonal) = flipped_rhombus();
+    // Both triangles are valid, but their angles at vertex 0 are 125.7° each: the quad is
+    // reflex there, and the recorded flip's new edge [1, 3] would pass outside it. Its two
+    // triangles would be fine ones (qualities 0.10 and 0.19): only the convexity check sees
+    // that they overlap instead of tiling the quad.
+    let mut lengths = vec![1.0; topology.num_edges()];
+    lengths[diagonal] = 0.3;
+    for (e, &[a, b]) in topology.edges.iter().enumerate() {
+        if [a, b] == [1, 2] || [a, b] == [2, 3] {
+            lengths[e] = 1.2;
+        }
+    }
+    assert_eq!(
+        delaunay.replay(&topology, &lengths, REPLAY_MARGIN).unwrap().map(|d| d.num_flips),
+        None
+    );
+    // A convex kite replays.
+    let replayed = delaunay.replay(&topology, &kite(&topology, 1.2), REPLAY_MARGIN).unwrap();
+    assert_eq!(replayed.map(|d| d.faces), Some(delaunay.faces.clone()));
+}
+
+#[test]
+fn a_replay_that_would_make_a_sliver_is_refused() {
+    let (topology, delaunay, _) = flipped_rhombus();
+    // The kite's angle at vertex 0 is twice `angle`: at 179.8° the new triangle [1, 0, 3] has
+    // a quality of 8e-7, below the margin; at 170° it has 1.9e-3, above it.
+    let sliver = kite(&topology, 89.9f64.to_radians());
+    assert!(delaunay.replay(&topology, &sliver, REPLAY_MARGIN).unwrap().is_none());
+    assert!(delaunay.replay(&topology, &sliver, 1e-7).unwrap().is_some(), "a smaller margin");
+    let blunt = kite(&topology, 85.0f64.to_radians());
+    assert!(delaunay.replay(&topology, &blunt, REPLAY_MARGIN).unwrap().is_some());
+    // Lengths that are no mesh are an error, not a refused replay.
+    let mut broken = blunt.clone();
+    broken[0] = f64::NAN;
+    assert!(matches!(
+        delaunay.replay(&topology, &broken, REPLAY_MARGIN),
+        Err(CalculusError::InvalidEdgeLength { edge: 0, .. })
+    ));
+}
+
+#[test]
+fn a_replay_whose_unflipped_triangle_becomes_a_sliver_is_refused() {
+    // The unit square with the diagonal [0, 2] is Delaunay (a tie, left alone): no flips to
+    // replay, but the replay still checks the input's own triangles.
+    let faces = [[0, 1, 2], [0, 2, 3]];
+    let topology = EdgeTopology::new(4, &faces).unwrap();
+    let square = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+    let delaunay =
+        IntrinsicDelaunay::new(&topology, &faces, &edge_lengths(&square, &topology.edges)).unwrap();
+    assert_eq!(delaunay.num_flips, 0);
+    // Vertex 1 at 0.02 from the diagonal: face [0, 1, 2] has an angle of 177.7° (quality 1e-4).
+    let bent = |height: f64| {
+        let positions = [[0.0, 0.0, 0.0], [1.0, height, 0.0], [2.0, 0.0, 0.0], [1.0, -1.0, 0.0]];
+        edge_lengths(&positions, &topology.edges)
+    };
+    assert!(delaunay.replay(&topology, &bent(0.02), REPLAY_MARGIN).unwrap().is_none());
+    assert!(delaunay.replay(&topology, &bent(0.2), REPLAY_MARGIN).unwrap().is_some());
 }
 
 /// A triangular lattice of near-equilateral triangles, `nx × ny` vertices, with boundary.
