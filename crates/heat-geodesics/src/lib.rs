@@ -109,8 +109,12 @@
 //! barycentric weights on the face's corners, and a set of points is one column holding all
 //! of them), with `S` the PSD cotan stiffness, `M` the lumped mass, `G` the per-face hat
 //! gradients and `W = diag(A_f)`:
+//! 0. in robust mode, the input lengths mollified ([`HeatOptions::mollification`]) and flipped
+//!    to their intrinsic Delaunay triangulation, on which everything below is built;
 //! 1. heat `U = (M + tS)⁻¹ E` (with [`Boundary::Averaged`], the mean of that and the heat
-//!    with zero boundary values);
+//!    with zero boundary values), `t = c·h²` with `h` the mean edge length of that
+//!    triangulation by default ([`TimeStep::IntrinsicCoefficient`], geometry-central's
+//!    convention; [`TimeStep::Coefficient`] takes the input mesh's);
 //! 2. `Y_f = Γ_f / sqrt(|Γ_f|² + ε²)`, `Γ = G U`;
 //! 3. `B = −Gᵀ W Y`;
 //! 4. Poisson `Φ = (S + (δ/A) M)⁻¹ B`;
@@ -188,7 +192,7 @@
 //!
 //! # Current state / limitations
 //! - Distances are the heat method's approximation (about 1 % mean error on a 2 562-vertex
-//!   sphere at `t = h²`), not exact geodesics; they are not symmetric unless `symmetrize`.
+//!   sphere at the default `t = h²`), not exact geodesics; they are not symmetric unless `symmetrize`.
 //! - The VJP is exact for the computed distances; through the intrinsic flips it holds the
 //!   flip sequence fixed. With [`Triangulation::Delaunay`] (the default) the distances are
 //!   only piecewise smooth, jumping where the flips change (see [`HeatState::vjp`]);
@@ -202,8 +206,10 @@
 //!   subsets ([`Sources::Vertices`]), for example in blocks written out one after the other.
 //!   Where the distances or the kept panels cannot be allocated, the call returns
 //!   [`HeatError::OutOfMemory`] rather than aborting the process.
-//! - No intrinsic mollification yet: a mesh with near-zero-area faces is rejected or badly
-//!   conditioned rather than repaired.
+//! - Mollification (on by default in robust mode) repairs flat or nearly flat faces; plain
+//!   mode refuses a zero-area face. With geometry-central's conventions the distances agree
+//!   with potpourri3d's to 0.01 percentage point of mean relative error on decimated FAUST
+//!   meshes (README).
 //! - Source points: the heat of a point of a face goes to the input face's corners and its
 //!   in-face distances `d_j` are measured in the input face, also in robust mode (where the
 //!   intrinsic triangulation has the same vertices but may have flipped that face); on the
@@ -237,7 +243,8 @@ pub use cholesky::{CholeskyBackend, FactorizationError};
 pub use error::{HeatError, HeatSystem};
 pub use memory::gradient_buffer;
 pub use options::{
-    Boundary, DistanceMatrix, HeatGradient, HeatOptions, Sources, TimeStep, Triangulation,
+    Boundary, DEFAULT_MOLLIFICATION, DistanceMatrix, HeatGradient, HeatOptions, Sources, TimeStep,
+    Triangulation,
 };
 pub use point_cloud::{
     PointCloudError, PointCloudHeatSolver, PointCloudOptions, PointCloudState,

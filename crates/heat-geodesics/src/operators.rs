@@ -8,10 +8,10 @@ use crate::error::{HeatError, HeatSystem};
 use crate::faces::{FaceBars, FaceData};
 use crate::options::{HeatOptions, TimeStep};
 use mesh_calculus::{
-    EdgeTopology, IntrinsicDelaunay, LaplacianAssembly, REPLAY_MARGIN, corner_cotans,
-    corner_cotans_vjp, corner_lengths_from_edges, corner_lengths_from_edges_vjp, face_areas,
-    face_areas_vjp, face_hat_gradients, face_hat_gradients_vjp, lumped_mass, lumped_mass_vjp,
-    validate_corner_lengths,
+    EdgeTopology, IntrinsicDelaunay, IntrinsicMollification, LaplacianAssembly, REPLAY_MARGIN,
+    corner_cotans, corner_cotans_vjp, corner_lengths_from_edges, corner_lengths_from_edges_vjp,
+    face_areas, face_areas_vjp, face_hat_gradients, face_hat_gradients_vjp, lumped_mass,
+    lumped_mass_vjp, validate_corner_lengths,
 };
 use std::sync::Arc;
 
@@ -182,9 +182,12 @@ pub(crate) struct Operators {
     pub panel_hat_gradients: Vec<[[f64; 2]; 3]>,
     pub mass: Vec<f64>,
     pub stiffness: Vec<f64>,
-    /// Mean input edge length `h` and heat time step `t`.
-    pub mean_edge_length: f64,
+    /// The mean edge length `h` the time step is taken from (the input's, or the intrinsic
+    /// triangulation's for [`TimeStep::IntrinsicCoefficient`] in robust mode), and `t`.
+    pub time_mean_edge_length: f64,
     pub time: f64,
+    /// The mollified input lengths (robust mode with a positive margin).
+    pub mollification: Option<IntrinsicMollification>,
     /// `δ / A` of the Poisson system, and `A`.
     pub poisson_mass_scale: f64,
     pub total_area: f64,
@@ -223,14 +226,33 @@ impl Operators {
         cache: Option<PatternCache>,
         reference: Option<&IntrinsicDelaunay>,
     ) -> Result<Self, HeatError> {
-        // === Input geometry: reject degenerate faces of the input by their own index.
-        let input_corner_lengths = corner_lengths_from_edges(&topology.face_edges, edge_lengths);
-        validate_corner_lengths(&input_corner_lengths).map_err(HeatError::from_input)?;
-        let mean_edge_length = edge_lengths.iter().sum::<f64>() / edge_lengths.len() as f64;
-        let time = match options.time_step {
-            TimeStep::Coefficient(c) => c * mean_edge_length * mean_edge_length,
-            TimeStep::Absolute(t) => t,
+        // === Input geometry: reject degenerate faces of the input by their own index, unless
+        // robust mode mollifies them (then only non-positive lengths are refused).
+        let mollification = if options.robust && options.mollification > 0.0 {
+            let mollified = IntrinsicMollification::new(
+                &topology.face_edges,
+                edge_lengths,
+                options.mollification,
+            )
+            .map_err(HeatError::from_input)?;
+            Some(mollified)
+        } else {
+            None
         };
+        let input_corner_lengths = corner_lengths_from_edges(&topology.face_edges, edge_lengths);
+        let lengths = match &mollification {
+            Some(mollified) => {
+                let corners =
+                    corner_lengths_from_edges(&topology.face_edges, &mollified.edge_lengths);
+                validate_corner_lengths(&corners).map_err(HeatError::from_input)?;
+                &mollified.edge_lengths[..]
+            }
+            None => {
+                validate_corner_lengths(&input_corner_lengths).map_err(HeatError::from_input)?;
+                edge_lengths
+            }
+        };
+        let mean_edge_length = edge_lengths.iter().sum::<f64>() / edge_lengths.len() as f64;
 
         // === Triangulation: the input, a replay of the reference's flips, or the intrinsic
         // Delaunay flip of these lengths.
@@ -238,14 +260,14 @@ impl Operators {
         let (delaunay, triangulation_faces, face_edges, corner_lengths) = if options.robust {
             let replay = match reference {
                 Some(reference) => reference
-                    .replay(topology, edge_lengths, REPLAY_MARGIN)
+                    .replay(topology, lengths, REPLAY_MARGIN)
                     .map_err(HeatError::IntrinsicDelaunay)?,
                 None => None,
             };
             replayed = replay.is_some();
             let delaunay = match replay {
                 Some(replay) => replay,
-                None => IntrinsicDelaunay::new(topology, faces, edge_lengths)
+                None => IntrinsicDelaunay::new(topology, faces, lengths)
                     .map_err(HeatError::IntrinsicDelaunay)?,
             };
             let corner_lengths = delaunay.corner_lengths();
@@ -255,6 +277,18 @@ impl Operators {
             (Some(delaunay), flipped_faces, face_edges, corner_lengths)
         } else {
             (None, faces.to_vec(), topology.face_edges.clone(), input_corner_lengths)
+        };
+        let time_mean_edge_length = match (&options.time_step, &delaunay) {
+            (TimeStep::IntrinsicCoefficient(_), Some(delaunay)) => {
+                delaunay.edge_lengths.iter().sum::<f64>() / delaunay.edge_lengths.len() as f64
+            }
+            _ => mean_edge_length,
+        };
+        let time = match options.time_step {
+            TimeStep::Coefficient(c) | TimeStep::IntrinsicCoefficient(c) => {
+                c * time_mean_edge_length * time_mean_edge_length
+            }
+            TimeStep::Absolute(t) => t,
         };
 
         // === Per-face geometry and the matrices.
@@ -314,7 +348,8 @@ impl Operators {
             panel_hat_gradients,
             mass,
             stiffness,
-            mean_edge_length,
+            time_mean_edge_length,
+            mollification,
             time,
             poisson_mass_scale,
             total_area,
@@ -364,16 +399,30 @@ impl Operators {
         // === Corner lengths → (flipped) edge lengths → input edge lengths.
         let triangulation_bar =
             corner_lengths_from_edges_vjp(&self.face_edges, self.num_input_edges, &corner_bar);
+        let mut triangulation_bar = triangulation_bar;
+        // t = c·h², h = mean edge length of the triangulation (or of the input, below):
+        // ∂t/∂ℓ_e = 2 c h / #E.
+        let time_per_edge =
+            |c: f64, edges: usize| time_bar * 2.0 * c * self.time_mean_edge_length / edges as f64;
+        if let (TimeStep::IntrinsicCoefficient(c), Some(_)) = (options.time_step, &self.delaunay) {
+            let per_edge = time_per_edge(c, triangulation_bar.len());
+            triangulation_bar.iter_mut().for_each(|e| *e += per_edge);
+        }
         let mut edge_bar = match &self.delaunay {
             Some(delaunay) => delaunay.edge_lengths_vjp(&triangulation_bar),
             None => triangulation_bar,
         };
-        // t = c·h², h = mean input edge length: ∂t/∂ℓ_e = 2 c h / #E.
-        if let TimeStep::Coefficient(c) = options.time_step {
-            let per_edge = time_bar * 2.0 * c * self.mean_edge_length / edge_bar.len() as f64;
-            for e in &mut edge_bar {
-                *e += per_edge;
-            }
+        if let Some(mollification) = &self.mollification {
+            edge_bar = mollification.edge_lengths_vjp(&edge_bar);
+        }
+        let input_time = match options.time_step {
+            TimeStep::Coefficient(c) => Some(c),
+            TimeStep::IntrinsicCoefficient(c) if self.delaunay.is_none() => Some(c),
+            _ => None,
+        };
+        if let Some(c) = input_time {
+            let per_edge = time_per_edge(c, edge_bar.len());
+            edge_bar.iter_mut().for_each(|e| *e += per_edge);
         }
         edge_bar
     }

@@ -8,8 +8,16 @@ use crate::cholesky::CholeskyBackend;
 #[non_exhaustive]
 pub enum TimeStep {
     /// `t = c·h²`, `h` = mean edge length of the input mesh (recomputed from every geometry,
-    /// and differentiated). Crane et al. recommend `c = 1`.
+    /// and differentiated). Crane et al. recommend `c = 1`. The convention of this crate before
+    /// [`TimeStep::IntrinsicCoefficient`] became the default, and of limp's training targets.
     Coefficient(f64),
+    /// `t = c·h²`, `h` = mean edge length of the triangulation the operators are built on: in
+    /// robust mode the intrinsic Delaunay one, after mollification and flips (geometry-central's
+    /// and potpourri3d's convention); in plain mode the input mesh (then the same as
+    /// [`TimeStep::Coefficient`]). Flips shorten the long edges of obtuse triangles, so this
+    /// `h` is the smaller of the two on such meshes. Recomputed from every geometry and
+    /// differentiated, through the flips.
+    IntrinsicCoefficient(f64),
     /// A fixed `t`, in squared length units.
     Absolute(f64),
 }
@@ -64,10 +72,14 @@ pub enum Triangulation {
     Fixed,
 }
 
+/// The default [`HeatOptions::mollification`]: geometry-central's robust heat method mollifies
+/// with `δ = 1e-5 ·` mean edge length.
+pub const DEFAULT_MOLLIFICATION: f64 = 1e-5;
+
 /// Options of the heat method. Build with `HeatOptions { robust: false, ..Default::default() }`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeatOptions {
-    /// Heat time step (default `Coefficient(1.0)`).
+    /// Heat time step (default `IntrinsicCoefficient(1.0)`).
     pub time_step: TimeStep,
     /// Normalization `Y = Γ / sqrt(|Γ|² + ε²)` of the heat gradient Γ. Default `0`: the exact
     /// unit field, with `Y = 0` where Γ is exactly zero. A positive ε smooths the
@@ -77,6 +89,13 @@ pub struct HeatOptions {
     /// Intrinsic Delaunay triangulation by edge flips before building the operators (default
     /// `true`). Plain cotan operators give large errors on meshes with obtuse triangles.
     pub robust: bool,
+    /// Relative margin of the intrinsic mollification in robust mode (Sharp & Crane 2020, §4.5):
+    /// before flipping, every edge length grows by the smallest `ε ≥ 0` that makes each face
+    /// satisfy the triangle inequality with margin `δ = mollification · mean edge length`, so
+    /// that near-degenerate faces keep bounded cotangents (default `1e-5`, as geometry-central's
+    /// robust heat method; `0` turns it off; no effect in plain mode). A mesh whose faces all
+    /// satisfy the margin gets `ε = 0` and is unchanged bit for bit; `ε` is differentiated.
+    pub mollification: f64,
     /// In robust mode, whether the flips are chosen afresh for every geometry or replayed from
     /// a reference geometry (default [`Triangulation::Delaunay`]; see [`Triangulation`]).
     pub triangulation: Triangulation,
@@ -102,9 +121,10 @@ pub struct HeatOptions {
 impl Default for HeatOptions {
     fn default() -> Self {
         Self {
-            time_step: TimeStep::Coefficient(1.0),
+            time_step: TimeStep::IntrinsicCoefficient(1.0),
             epsilon: 0.0,
             robust: true,
+            mollification: DEFAULT_MOLLIFICATION,
             triangulation: Triangulation::Delaunay,
             poisson_regularization: 1e-6,
             symmetrize: false,
@@ -122,13 +142,20 @@ impl HeatOptions {
         let invalid =
             |name, reason: &str| Err(HeatError::InvalidOption { name, reason: reason.to_string() });
         match self.time_step {
-            TimeStep::Coefficient(c) | TimeStep::Absolute(c) if !(c.is_finite() && c > 0.0) => {
+            TimeStep::Coefficient(c)
+            | TimeStep::IntrinsicCoefficient(c)
+            | TimeStep::Absolute(c)
+                if !(c.is_finite() && c > 0.0) =>
+            {
                 return invalid("time_step", "must be finite and positive");
             }
             _ => {}
         }
         if !(self.epsilon.is_finite() && self.epsilon >= 0.0) {
             return invalid("epsilon", "must be finite and non-negative");
+        }
+        if !(self.mollification.is_finite() && self.mollification >= 0.0) {
+            return invalid("mollification", "must be finite and non-negative");
         }
         if !(self.poisson_regularization.is_finite() && self.poisson_regularization > 0.0) {
             return invalid("poisson_regularization", "must be finite and positive");

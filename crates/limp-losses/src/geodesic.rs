@@ -59,6 +59,9 @@ impl HeatGeodesicOptions {
         if heat.boundary != heat_geodesics::Boundary::default() {
             key += &format!(" boundary={:?}", heat.boundary);
         }
+        if heat.robust && heat.mollification > 0.0 {
+            key += &format!(" mollification={:?}", heat.mollification);
+        }
         if heat.robust && heat.triangulation != heat_geodesics::Triangulation::default() {
             // A fixed triangulation's distances depend on the geometries seen before.
             key += &format!(" triangulation={:?}", heat.triangulation);

@@ -260,6 +260,8 @@ impl Trainer {
                 heat: HeatOptions {
                     time_step: TimeStep::Coefficient(config.geodesic.t_coef),
                     robust: config.geodesic.robust,
+                    // The convention the targets use (limp_data::HeatGeodesicDistances).
+                    mollification: 0.0,
                     ..HeatOptions::default()
                 },
                 sources: match config.geodesic.sources {

@@ -28,7 +28,9 @@ pub struct Args {
     /// `all`, or a comma-separated list of source vertex indices.
     #[arg(long, default_value = "all")]
     sources: String,
-    /// Heat time step t = C·h² (h = mean edge length); the default is 1.
+    /// Heat time step t = C·h², h = mean edge length of the triangulation the operators are
+    /// built on (the intrinsic Delaunay one unless --plain, as geometry-central and
+    /// potpourri3d); the default is 1.
     #[arg(long, value_name = "C", conflicts_with = "t")]
     t_coef: Option<f64>,
     /// Absolute heat time step t (squared length units).
@@ -133,7 +135,7 @@ pub fn run(args: Args) -> Result<()> {
         (c, None) => {
             let c = c.unwrap_or(1.0);
             checks::positive("--t-coef", c)?;
-            TimeStep::Coefficient(c)
+            TimeStep::IntrinsicCoefficient(c)
         }
     };
     checks::output_file("--output", &args.output)?;
