@@ -49,9 +49,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let all = sources.len() == n && sources.iter().enumerate().all(|(i, &s)| s as usize == i);
     let chosen = if all { Sources::All } else { Sources::Vertices(sources.clone()) };
     let run = |label: &str,
-                   h: &str,
-                   c: f64,
-                   options: HeatOptions|
+               h: &str,
+               c: f64,
+               options: HeatOptions|
      -> Result<(), Box<dyn std::error::Error>> {
         let d = geodesic_distances(&mesh.positions, &mesh.faces, &chosen, &options)?;
         let (relative, absolute) = relative_errors(&d.values, &exact);
