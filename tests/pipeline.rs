@@ -14,7 +14,6 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use limp::apps::interpolate::lerp_code;
 use limp::data::align::diameter;
 use limp::data::{HeatGeodesicDistances, ProceduralOptions, Split, TemplateOptions};
 use limp::decimate::{DecimateOptions, decimate};
@@ -527,8 +526,8 @@ fn a_prepared_dataset_trains_resumes_and_evaluates() {
     // The reconstruction error is what its definition says: the mean point distance after the
     // best rigid motion, over the diameter.
     for (k, shape) in eval_data.shapes.iter().enumerate().step_by(4) {
-        let code = model.encode(&[&shape.positions]).unwrap();
-        let decoded = model.decode(&code).unwrap().remove(0);
+        let code = model.encode_shapes(&[&shape.positions]).unwrap();
+        let decoded = model.decode_codes(&code).unwrap().remove(0);
         let percent =
             100.0 * aligned_distance(&decoded, &shape.positions) / diameter(&shape.positions);
         let reported = report.reconstruction[k].percent_of_diameter;
@@ -545,9 +544,9 @@ fn a_prepared_dataset_trains_resumes_and_evaluates() {
     for sample in report.interpolation.iter().step_by(5) {
         let (first, second) =
             (&eval_data.shapes[index(&sample.first)], &eval_data.shapes[index(&sample.second)]);
-        let codes = model.encode(&[&first.positions, &second.positions]).unwrap();
-        let code = lerp_code(&codes[0], &codes[1], sample.alpha);
-        let decoded = model.decode(&[code]).unwrap().remove(0);
+        let codes = model.encode_shapes(&[&first.positions, &second.positions]).unwrap();
+        let code = model.latent_split().lerp(&codes[0], &codes[1], sample.alpha);
+        let decoded = model.decode_codes(&[code]).unwrap().remove(0);
         let distances =
             geodesic_distances(&decoded, &eval_data.faces, &Sources::All, &eval_data.heat)
                 .unwrap()

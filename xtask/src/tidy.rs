@@ -33,10 +33,8 @@ const ALLOWED_INTERNAL: &[(&str, &[&str])] = &[
     ("limp-data", &["limp-mesh", "limp-decimate", "heat-geodesics", "limp-losses"]),
     ("limp-render", &[]),
     ("limp-train", &["limp-mesh", "limp-data", "limp-model", "limp-losses", "heat-geodesics"]),
-    (
-        "limp-apps",
-        &["limp-mesh", "limp-data", "limp-model", "limp-train", "limp-render", "heat-geodesics"],
-    ),
+    // The applications take any `ShapeCodec`: they know nothing of training.
+    ("limp-apps", &["limp-mesh", "limp-data", "limp-model", "limp-render", "heat-geodesics"]),
     (
         "limp-eval",
         &[
@@ -56,6 +54,7 @@ const ALLOWED_INTERNAL: &[(&str, &[&str])] = &[
             "limp-decimate",
             "heat-geodesics",
             "limp-data",
+            "limp-model",
             "limp-train",
             "limp-eval",
             "limp-render",

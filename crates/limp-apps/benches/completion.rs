@@ -36,7 +36,11 @@ fn benches(c: &mut Criterion) {
     group.throughput(Throughput::Elements(partial.len() as u64));
     group.bench_function("linear model, 642 vertices, default options", |b| {
         let mut model = LinearModel::new();
-        b.iter(|| complete(&mut model, &partial, &training, &CompletionOptions::default()).unwrap())
+        let faces = model.faces();
+        b.iter(|| {
+            complete(&mut model, &faces, &partial, &training, &CompletionOptions::default())
+                .unwrap()
+        })
     });
     group.finish();
 }

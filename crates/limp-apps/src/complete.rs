@@ -22,16 +22,17 @@
 //! 2. the `restarts` training codes with the lowest energy after the pose search, and the mean
 //!    code, are optimized: alternately one point-to-plane ICP step on M and one gradient step on
 //!    u with a backtracking line search, the gradient coming from the decoder's VJP
-//!    ([`ShapeModel::decode_vjp`]) with the correspondences held fixed (the energy is piecewise
-//!    smooth in z; its gradient is exact between changes of the nearest neighbours). Every
-//!    accepted step lowers the energy;
+//!    ([`ShapeCodec::decode_code_vjp`]) with the correspondences held fixed (the energy is
+//!    piecewise smooth in z; its gradient is exact between changes of the nearest neighbours).
+//!    Every accepted step lowers the energy;
 //! 3. the result is the lowest-energy restart.
 
 use limp_data::align::{Reflections, RigidMotion, align};
 use limp_mesh::vector::{cross, dot, sub};
+use limp_model::ShapeCodec;
 
 use crate::error::{AppError, check_points};
-use crate::model::{ShapeModel, check_code};
+use crate::model::{check_code, check_faces};
 use crate::nearest::{ChamferDistance, NearestNeighbors};
 use crate::sample::CodeStatistics;
 
@@ -381,10 +382,12 @@ struct State {
 }
 
 /// Finds the code (and the rigid pose of the part) whose decoding best covers `partial`; see the
-/// module docs. `training_codes` (at least one) give the restarts and the statistics that
-/// whiten the code.
+/// module docs. `faces` mesh the decodings (a trained run's: `TrainedModel::faces`; the ICP
+/// steps need their normals). `training_codes` (at least one) give the restarts and the
+/// statistics that whiten the code.
 pub fn complete(
-    model: &mut dyn ShapeModel,
+    model: &mut dyn ShapeCodec,
+    faces: &[[u32; 3]],
     partial: &[[f64; 3]],
     training_codes: &[Vec<f32>],
     options: &CompletionOptions,
@@ -409,6 +412,7 @@ pub fn complete(
             reason: format!("{} (must be a finite number ≥ 0)", options.prior_weight),
         });
     }
+    check_faces(model, faces)?;
     for code in training_codes {
         check_code(model, "training code", code)?;
     }
@@ -431,11 +435,10 @@ pub fn complete(
     starts.extend(
         training_codes.iter().cloned().enumerate().map(|(i, c)| (StartCode::Training(i), c)),
     );
-    let decoded = model.decode(&starts.iter().map(|(_, c)| c.clone()).collect::<Vec<_>>())?;
+    let decoded = model.decode_codes(&starts.iter().map(|(_, c)| c.clone()).collect::<Vec<_>>())?;
     let mut screened = Vec::with_capacity(starts.len());
     for ((start, code), positions) in starts.into_iter().zip(decoded) {
-        let (motion, chamfer) =
-            pose_search(&positions, model.faces(), partial, options.icp_iterations)?;
+        let (motion, chamfer) = pose_search(&positions, faces, partial, options.icp_iterations)?;
         let energy = chamfer.mean_squared + prior(&whiten(&code));
         screened.push((start, State { code, positions, motion, chamfer, energy }));
     }
@@ -448,12 +451,11 @@ pub fn complete(
     // === Alternate ICP steps and line-searched gradient steps from each chosen start.
     let count = partial.len() as f64;
     let latent = scale.len() as f64;
-    let faces = model.faces().to_vec();
     // The energy of a code at a fixed pose: decode, nearest neighbours, Chamfer + prior.
     let evaluate =
-        |model: &mut dyn ShapeModel, u: &[f64], motion: &RigidMotion| -> Result<State, AppError> {
+        |model: &mut dyn ShapeCodec, u: &[f64], motion: &RigidMotion| -> Result<State, AppError> {
             let code = unwhiten(u);
-            let positions = model.decode(std::slice::from_ref(&code))?.remove(0);
+            let positions = model.decode_codes(std::slice::from_ref(&code))?.remove(0);
             let tree = NearestNeighbors::new(&positions)?;
             let (_, squared) = correspondences(&tree, &motion.apply_all(partial));
             let chamfer = ChamferDistance::from_squared(&squared);
@@ -469,7 +471,7 @@ pub fn complete(
         for _ in 0..options.iterations {
             // ICP step on the current decoding (kept only if it lowers the energy).
             let tree = NearestNeighbors::new(&current.positions)?;
-            let normals = vertex_normals(&current.positions, &faces);
+            let normals = vertex_normals(&current.positions, faces);
             let (motion, chamfer) =
                 icp(&tree, &current.positions, &normals, partial, current.motion, 1);
             if chamfer.mean_squared + prior(&u) < current.energy {
@@ -487,7 +489,7 @@ pub fn complete(
                 }
             }
             // Pull back to the code, then to the whitened code (z = μ + s ⊙ u).
-            let (_, code_gradient) = model.decode_vjp(&current.code, &points_bar)?;
+            let (_, code_gradient) = model.decode_code_vjp(&current.code, &points_bar)?;
             let gradient: Vec<f64> = code_gradient
                 .iter()
                 .zip(scale)

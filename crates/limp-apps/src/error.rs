@@ -8,11 +8,8 @@ use std::path::PathBuf;
 #[non_exhaustive]
 pub enum AppError {
     /// The model refused an input or failed (its message names the input).
-    #[error("model: {message}")]
-    Model {
-        /// The model's message.
-        message: String,
-    },
+    #[error(transparent)]
+    Model(#[from] limp_model::ModelError),
     /// A buffer has the wrong length.
     #[error("{what}: expected {expected} entries, found {found}")]
     WrongLength {
@@ -75,12 +72,6 @@ pub enum AppError {
         /// The data crate's message (naming the file).
         message: String,
     },
-}
-
-impl From<limp_train::TrainError> for AppError {
-    fn from(error: limp_train::TrainError) -> Self {
-        AppError::Model { message: error.to_string() }
-    }
 }
 
 impl From<limp_data::DataError> for AppError {

@@ -12,10 +12,11 @@
 //! ([`measurement_options`](crate::geodesics::measurement_options)).
 
 use limp_data::align::{Reflections, align};
+use limp_model::ShapeCodec;
 
 use crate::error::AppError;
 use crate::geodesics::{GeodesicMeter, vertex_distortion};
-use crate::model::{ShapeModel, check_code, check_shape};
+use crate::model::{check_code, check_faces, check_shape};
 
 /// Options of [`interpolate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,43 +84,29 @@ pub fn line_alphas(steps: usize) -> Vec<f64> {
     (0..steps).map(|k| k as f64 / (steps - 1) as f64).collect()
 }
 
-/// `(1−α) a + α b`, coordinate by coordinate. At α = 0 and α = 1 it returns `a` and `b` exactly.
-pub fn lerp_code(a: &[f32], b: &[f32], alpha: f64) -> Vec<f32> {
-    assert_eq!(a.len(), b.len(), "lerp_code: codes of one size");
-    if alpha == 0.0 {
-        return a.to_vec();
-    }
-    if alpha == 1.0 {
-        return b.to_vec();
-    }
-    a.iter()
-        .zip(b)
-        .map(|(&x, &y)| ((1.0 - alpha) * f64::from(x) + alpha * f64::from(y)) as f32)
-        .collect()
-}
-
-/// Encodes A and B, decodes `steps` codes along the line between them, aligns each decoding for
-/// viewing, and (optionally) measures its geodesic distortion against the blended metric of the
-/// inputs.
+/// Encodes A and B, decodes `steps` codes along the line between them
+/// ([`LatentSplit::lerp`](limp_model::LatentSplit::lerp)), aligns each decoding for viewing,
+/// and (optionally) measures its geodesic distortion against the blended metric of the inputs.
+/// `faces` mesh the inputs and every decoding (a trained run's: `TrainedModel::faces`).
 pub fn interpolate(
-    model: &mut dyn ShapeModel,
+    model: &mut dyn ShapeCodec,
+    faces: &[[u32; 3]],
     a: &[[f64; 3]],
     b: &[[f64; 3]],
     options: &InterpolationOptions,
 ) -> Result<Interpolation, AppError> {
     check_shape(model, "shape A", a)?;
     check_shape(model, "shape B", b)?;
-    let codes = model.encode(&[a, b])?;
-    let [start_code, end_code]: [Vec<f32>; 2] = codes
-        .try_into()
-        .map_err(|_| AppError::Model { message: "encode: 2 codes expected".into() })?;
-    interpolate_codes(model, (&start_code, a), (&end_code, b), options)
+    let [start_code, end_code]: [Vec<f32>; 2] =
+        model.encode_shapes(&[a, b])?.try_into().expect("one code per shape");
+    interpolate_codes(model, faces, (&start_code, a), (&end_code, b), options)
 }
 
 /// [`interpolate`] from given codes (e.g. read from a codes file); the shapes A and B are still
 /// needed for the target metric and the viewing frame.
 pub fn interpolate_codes(
-    model: &mut dyn ShapeModel,
+    model: &mut dyn ShapeCodec,
+    faces: &[[u32; 3]],
     (start_code, a): (&[f32], &[[f64; 3]]),
     (end_code, b): (&[f32], &[[f64; 3]]),
     options: &InterpolationOptions,
@@ -134,18 +121,20 @@ pub fn interpolate_codes(
     check_shape(model, "shape B", b)?;
     check_code(model, "code A", start_code)?;
     check_code(model, "code B", end_code)?;
+    check_faces(model, faces)?;
+    let split = model.latent_split();
     let alphas = line_alphas(options.steps);
     let codes: Vec<Vec<f32>> =
-        alphas.iter().map(|&alpha| lerp_code(start_code, end_code, alpha)).collect();
-    let decoded = model.decode(&codes)?;
+        alphas.iter().map(|&alpha| split.lerp(start_code, end_code, alpha)).collect();
+    let decoded = model.decode_codes(&codes)?;
 
     // === Viewing frame: B rigidly aligned to A, then the vertex-wise blend per α.
     let b_aligned = align(b, a, Reflections::Forbid).apply_all(b);
 
     // === Target metrics of the inputs.
-    let n = model.num_vertices();
+    let n = model.num_points();
     let mut meter = if options.measure_distortion {
-        let mut meter = GeodesicMeter::new(n, model.faces())?;
+        let mut meter = GeodesicMeter::new(n, faces)?;
         let da = meter.all_pairs(a, "shape A")?;
         let db = meter.all_pairs(b, "shape B")?;
         Some((meter, da, db))
@@ -189,12 +178,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn alphas_and_lerp() {
+    fn alphas_include_both_ends() {
         assert_eq!(line_alphas(2), vec![0.0, 1.0]);
         assert_eq!(line_alphas(5), vec![0.0, 0.25, 0.5, 0.75, 1.0]);
-        let (a, b) = ([1.0f32, -2.0, 0.1], [3.0f32, 2.0, 0.3]);
-        assert_eq!(lerp_code(&a, &b, 0.0), a.to_vec());
-        assert_eq!(lerp_code(&a, &b, 1.0), b.to_vec());
-        assert_eq!(lerp_code(&a, &b, 0.5), vec![2.0, 0.0, 0.2]);
     }
 }

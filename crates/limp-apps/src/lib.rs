@@ -8,13 +8,17 @@
 //! material (sampling, shape completion after Litany et al., CVPR 2018).
 //!
 //! # Principal items
-//! - [`LatentModel`] (encode, decode) and [`ShapeModel`] (plus faces and the decoder's VJP): what
-//!   the evaluation and the applications need of a model; implemented for
-//!   [`limp_train::TrainedModel`], a run opened from its directory.
-//! - [`interpolate`](interpolate::interpolate): decodings at `(1−α) z_A + α z_B`, aligned for
-//!   viewing, with per-vertex distortion against `(1−α) D_g(A) + α D_g(B)`.
-//! - [`transfer`](transfer::transfer): `dec(z_int(A) | z_ext(B))`, style and pose
-//!   interpolations; [`bilinear_grid`](transfer::bilinear_grid) between four codes.
+//! - The model is any [`limp_model::ShapeCodec`] (`&mut dyn ShapeCodec`): shapes as f64
+//!   positions in, codes out, and back, and the decoder's VJP; the faces of the decodings come
+//!   with it where an application meshes them (a run opened from its directory,
+//!   `limp_train::TrainedModel`, is a codec and has its faces). This crate does not depend on
+//!   the training crate.
+//! - [`interpolate`](interpolate::interpolate): decodings at `(1−α) z_A + α z_B`
+//!   ([`LatentSplit::lerp`](limp_model::LatentSplit::lerp)), aligned for viewing, with
+//!   per-vertex distortion against `(1−α) D_g(A) + α D_g(B)`.
+//! - [`transfer`](transfer::transfer): `dec(z_int(A) | z_ext(B))`
+//!   ([`LatentSplit::swap`](limp_model::LatentSplit::swap)), style and pose interpolations;
+//!   [`bilinear_grid`](transfer::bilinear_grid) between four codes.
 //! - [`sample_codes`](sample::sample_codes): codes with `sigma ×` the training spread.
 //! - [`complete`](complete::complete): the code whose decoding best covers a partial scan
 //!   (asymmetric Chamfer distance, unknown rigid pose, restarts); nearest neighbours from a
@@ -24,15 +28,15 @@
 //!
 //! # Example
 //! ```
-//! use limp_apps::transfer::{bilinear_grid_codes, swap_code};
+//! use limp_apps::transfer::bilinear_grid_codes;
 //! use limp_apps::nearest::asymmetric_chamfer;
 //! use limp_model::LatentSplit;
 //!
 //! // Codes of 3 intrinsic + 1 extrinsic coordinates: the swap keeps A's style, B's pose.
 //! let split = LatentSplit { intrinsic: 3, extrinsic: 1 };
 //! let (a, b) = ([1.0f32, 2.0, 3.0, 4.0], [5.0f32, 6.0, 7.0, 8.0]);
-//! assert_eq!(swap_code(&a, &b, split), vec![1.0, 2.0, 3.0, 8.0]);
-//! let grid = bilinear_grid_codes([&a, &b, &b, &a], 3, 3);
+//! assert_eq!(split.swap(&a, &b), vec![1.0, 2.0, 3.0, 8.0]);
+//! let grid = bilinear_grid_codes(split, [&a, &b, &b, &a], 3, 3);
 //! assert_eq!(grid[4], vec![3.0, 4.0, 5.0, 6.0]); // the centre is the mean of the corners
 //!
 //! // A tetrahedron covers the midpoint of its edge 0–1 to within half the edge.
@@ -79,4 +83,3 @@ pub mod shapes;
 pub mod transfer;
 
 pub use error::AppError;
-pub use model::{LatentModel, ShapeModel};

@@ -4,9 +4,9 @@
 use std::path::Path;
 
 use limp_data::{DatasetManifest, Split};
+use limp_model::ShapeCodec;
 
 use crate::error::AppError;
-use crate::model::ShapeModel;
 
 /// A shape and its name.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,14 +73,14 @@ pub fn dataset_shapes(dir: &Path, split: Option<Split>) -> Result<Vec<NamedShape
 
 /// The codes of the training shapes of `dir` (encoded in batches of 16).
 pub fn training_codes(
-    model: &mut dyn ShapeModel,
+    model: &mut dyn ShapeCodec,
     dir: &Path,
 ) -> Result<Vec<(String, Vec<f32>)>, AppError> {
     let shapes = dataset_shapes(dir, Some(Split::Train))?;
     let mut codes = Vec::with_capacity(shapes.len());
     for chunk in shapes.chunks(16) {
         let positions: Vec<&[[f64; 3]]> = chunk.iter().map(|s| s.positions.as_slice()).collect();
-        let encoded = model.encode(&positions)?;
+        let encoded = model.encode_shapes(&positions)?;
         codes.extend(chunk.iter().map(|s| s.name.clone()).zip(encoded));
     }
     Ok(codes)

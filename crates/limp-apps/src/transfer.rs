@@ -6,79 +6,53 @@
 //! `z_ext` and its error against the ground truth; Fig. 7, interpolating one factor while fixing
 //! the other) and Fig. 1 (a 2-D grid of decodings between shapes).
 
-use limp_model::LatentSplit;
+use limp_model::{LatentSplit, ShapeCodec};
 
 use crate::error::AppError;
-use crate::interpolate::{lerp_code, line_alphas};
-use crate::model::{ShapeModel, check_code};
-
-/// `(z_int(style) | z_ext(pose))`: the style (intrinsic block) of one code with the pose
-/// (extrinsic block) of another.
-pub fn swap_code(style: &[f32], pose: &[f32], split: LatentSplit) -> Vec<f32> {
-    assert_eq!(style.len(), split.total(), "swap_code: style code of the split's size");
-    assert_eq!(pose.len(), split.total(), "swap_code: pose code of the split's size");
-    let mut code = style.to_vec();
-    code[split.extrinsic_range()].copy_from_slice(&pose[split.extrinsic_range()]);
-    code
-}
+use crate::interpolate::line_alphas;
+use crate::model::check_code;
 
 /// Codes from `source` towards `target` in the intrinsic block only (style changes, the pose of
-/// `source` stays), at `alphas`.
+/// `source` stays), at `alphas` ([`LatentSplit::lerp_intrinsic`]).
 pub fn style_interpolation_codes(
     source: &[f32],
     target: &[f32],
     alphas: &[f64],
     split: LatentSplit,
 ) -> Vec<Vec<f32>> {
-    block_interpolation(source, target, alphas, split.intrinsic_range())
+    alphas.iter().map(|&alpha| split.lerp_intrinsic(source, target, alpha)).collect()
 }
 
 /// Codes from `source` towards `target` in the extrinsic block only (pose changes, the style of
-/// `source` stays), at `alphas`.
+/// `source` stays), at `alphas` ([`LatentSplit::lerp_extrinsic`]).
 pub fn pose_interpolation_codes(
     source: &[f32],
     target: &[f32],
     alphas: &[f64],
     split: LatentSplit,
 ) -> Vec<Vec<f32>> {
-    block_interpolation(source, target, alphas, split.extrinsic_range())
+    alphas.iter().map(|&alpha| split.lerp_extrinsic(source, target, alpha)).collect()
 }
 
-fn block_interpolation(
-    source: &[f32],
-    target: &[f32],
-    alphas: &[f64],
-    block: std::ops::Range<usize>,
-) -> Vec<Vec<f32>> {
-    assert_eq!(source.len(), target.len(), "codes of one size");
-    alphas
-        .iter()
-        .map(|&alpha| {
-            let mut code = source.to_vec();
-            code[block.clone()].copy_from_slice(&lerp_code(
-                &source[block.clone()],
-                &target[block.clone()],
-                alpha,
-            ));
-            code
-        })
-        .collect()
-}
-
-/// A `rows × columns` grid of codes, row-major, bilinear between four corner codes:
-/// `corners = [top_left, top_right, bottom_left, bottom_right]`. Cell (r, c) is at
+/// A `rows × columns` grid of codes of `split`'s width, row-major, bilinear between four corner
+/// codes: `corners = [top_left, top_right, bottom_left, bottom_right]`. Cell (r, c) is at
 /// `u = c / (columns−1)`, `v = r / (rows−1)`: `(1−v)((1−u) TL + u TR) + v((1−u) BL + u BR)`, so the
 /// corner cells are the corner codes exactly.
-pub fn bilinear_grid_codes(corners: [&[f32]; 4], rows: usize, columns: usize) -> Vec<Vec<f32>> {
+pub fn bilinear_grid_codes(
+    split: LatentSplit,
+    corners: [&[f32]; 4],
+    rows: usize,
+    columns: usize,
+) -> Vec<Vec<f32>> {
     assert!(rows >= 2 && columns >= 2, "bilinear_grid_codes: at least 2 × 2");
     let [top_left, top_right, bottom_left, bottom_right] = corners;
     let (us, vs) = (line_alphas(columns), line_alphas(rows));
     let mut codes = Vec::with_capacity(rows * columns);
     for &v in &vs {
-        let left = lerp_code(top_left, bottom_left, v);
-        let right = lerp_code(top_right, bottom_right, v);
+        let left = split.lerp(top_left, bottom_left, v);
+        let right = split.lerp(top_right, bottom_right, v);
         for &u in &us {
-            codes.push(lerp_code(&left, &right, u));
+            codes.push(split.lerp(&left, &right, u));
         }
     }
     codes
@@ -102,26 +76,24 @@ pub struct Transfer {
     pub style_row: Vec<Vec<[f64; 3]>>,
 }
 
-/// Encodes A and B and decodes the swap, the reconstructions, and `steps` decodings of each
-/// factor's interpolation (`steps ≥ 2`).
+/// Encodes A and B and decodes the swap ([`LatentSplit::swap`]), the reconstructions, and
+/// `steps` decodings of each factor's interpolation (`steps ≥ 2`).
 pub fn transfer(
-    model: &mut dyn ShapeModel,
+    model: &mut dyn ShapeCodec,
     style_shape: &[[f64; 3]],
     pose_shape: &[[f64; 3]],
     steps: usize,
 ) -> Result<Transfer, AppError> {
     crate::model::check_shape(model, "style shape", style_shape)?;
     crate::model::check_shape(model, "pose shape", pose_shape)?;
-    let codes = model.encode(&[style_shape, pose_shape])?;
-    let [a, b]: [Vec<f32>; 2] = codes
-        .try_into()
-        .map_err(|_| AppError::Model { message: "encode: 2 codes expected".into() })?;
+    let [a, b]: [Vec<f32>; 2] =
+        model.encode_shapes(&[style_shape, pose_shape])?.try_into().expect("one code per shape");
     transfer_codes(model, &a, &b, steps)
 }
 
 /// [`transfer`] from the two codes.
 pub fn transfer_codes(
-    model: &mut dyn ShapeModel,
+    model: &mut dyn ShapeCodec,
     style_code: &[f32],
     pose_code: &[f32],
     steps: usize,
@@ -137,10 +109,10 @@ pub fn transfer_codes(
     let split = model.latent_split();
     let alphas = line_alphas(steps);
     let mut codes =
-        vec![swap_code(style_code, pose_code, split), style_code.to_vec(), pose_code.to_vec()];
+        vec![split.swap(style_code, pose_code), style_code.to_vec(), pose_code.to_vec()];
     codes.extend(pose_interpolation_codes(style_code, pose_code, &alphas, split));
     codes.extend(style_interpolation_codes(pose_code, style_code, &alphas, split));
-    let mut decoded = model.decode(&codes)?.into_iter();
+    let mut decoded = model.decode_codes(&codes)?.into_iter();
     let mut next = || decoded.next().expect("one decoding per code");
     let swapped = next();
     let reconstructions = [next(), next()];
@@ -158,7 +130,7 @@ pub fn transfer_codes(
 
 /// Decodes the bilinear grid between four shapes' codes (see [`bilinear_grid_codes`]), row-major.
 pub fn bilinear_grid(
-    model: &mut dyn ShapeModel,
+    model: &mut dyn ShapeCodec,
     corners: [&[f32]; 4],
     rows: usize,
     columns: usize,
@@ -172,7 +144,8 @@ pub fn bilinear_grid(
     for corner in corners {
         check_code(model, "grid corner code", corner)?;
     }
-    model.decode(&bilinear_grid_codes(corners, rows, columns))
+    let split = model.latent_split();
+    Ok(model.decode_codes(&bilinear_grid_codes(split, corners, rows, columns))?)
 }
 
 #[cfg(test)]
@@ -183,23 +156,16 @@ mod tests {
     const SPLIT: LatentSplit = LatentSplit { intrinsic: 3, extrinsic: 2 };
 
     #[test]
-    fn swap_takes_each_block_from_its_code() {
-        let style = [1.0, 2.0, 3.0, 4.0, 5.0];
-        let pose = [-1.0, -2.0, -3.0, -4.0, -5.0];
-        assert_eq!(swap_code(&style, &pose, SPLIT), vec![1.0, 2.0, 3.0, -4.0, -5.0]);
-    }
-
-    #[test]
     fn block_interpolations_move_one_block() {
         let a = [0.0, 0.0, 0.0, 0.0, 0.0];
         let b = [1.0, 2.0, 3.0, 4.0, 8.0];
         let style = style_interpolation_codes(&a, &b, &[0.0, 0.5, 1.0], SPLIT);
         assert_eq!(style[1], vec![0.5, 1.0, 1.5, 0.0, 0.0]);
-        assert_eq!(style[2], swap_code(&b, &a, SPLIT));
+        assert_eq!(style[2], SPLIT.swap(&b, &a));
         let pose = pose_interpolation_codes(&a, &b, &[0.0, 0.5, 1.0], SPLIT);
         assert_eq!(pose[0], a.to_vec());
         assert_eq!(pose[1], vec![0.0, 0.0, 0.0, 2.0, 4.0]);
-        assert_eq!(pose[2], swap_code(&a, &b, SPLIT));
+        assert_eq!(pose[2], SPLIT.swap(&a, &b));
     }
 
     proptest! {
@@ -209,7 +175,7 @@ mod tests {
             rows in 2usize..5, columns in 2usize..5,
         ) {
             let c: Vec<&[f32]> = values.chunks(5).collect();
-            let grid = bilinear_grid_codes([c[0], c[1], c[2], c[3]], rows, columns);
+            let grid = bilinear_grid_codes(SPLIT, [c[0], c[1], c[2], c[3]], rows, columns);
             prop_assert_eq!(grid.len(), rows * columns);
             prop_assert_eq!(&grid[0], &c[0].to_vec());
             prop_assert_eq!(&grid[columns - 1], &c[1].to_vec());

@@ -9,11 +9,12 @@ use limp_apps::codes::{LatentCodes, NamedCode};
 use limp_apps::complete::{CompletionOptions, StartCode, complete};
 use limp_apps::geodesics::{GeodesicMeter, vertex_distortion};
 use limp_apps::interpolate::{InterpolationOptions, interpolate};
+use limp_apps::nearest::asymmetric_chamfer;
 use limp_apps::sample::{CodeStatistics, sample_codes};
 use limp_apps::shapes::{load_shape, training_codes};
 use limp_apps::transfer::transfer;
-use limp_apps::{ShapeModel, nearest::asymmetric_chamfer};
 use limp_data::align::{Reflections, RigidMotion, aligned_mean_distance, mean_point_distance};
+use limp_model::ShapeCodec;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -29,10 +30,11 @@ fn interpolation_endpoints_are_the_reconstructions() {
     let mut model = fixture.open();
     let (a, b) = (fixture.shape(0, 0), fixture.shape(2, 1));
     let options = InterpolationOptions { steps: 4, measure_distortion: true };
-    let interpolation = interpolate(&mut model, &a, &b, &options).unwrap();
+    let faces = model.faces().to_vec();
+    let interpolation = interpolate(&mut model, &faces, &a, &b, &options).unwrap();
     let reconstructions = {
-        let codes = model.encode(&[&a, &b]).unwrap();
-        model.decode(&codes).unwrap()
+        let codes = model.encode_shapes(&[&a, &b]).unwrap();
+        model.decode_codes(&codes).unwrap()
     };
     let first = &interpolation.shapes[0];
     let last = interpolation.shapes.last().unwrap();
@@ -45,8 +47,8 @@ fn interpolation_endpoints_are_the_reconstructions() {
     let names: Vec<(usize, usize)> = (0..3).flat_map(|s| (0..2).map(move |p| (s, p))).collect();
     let training: Vec<Vec<[f64; 3]>> = names.iter().map(|&(s, p)| fixture.shape(s, p)).collect();
     let refs: Vec<&[[f64; 3]]> = training.iter().map(Vec::as_slice).collect();
-    let training_codes = model.encode(&refs).unwrap();
-    let decoded = model.decode(&training_codes).unwrap();
+    let training_codes = model.encode_shapes(&refs).unwrap();
+    let decoded = model.decode_codes(&training_codes).unwrap();
     let errors: Vec<f64> =
         decoded.iter().zip(&training).map(|(x, y)| aligned_error(x, y)).collect();
     let mut pairs = Vec::new();
@@ -74,7 +76,7 @@ fn interpolation_endpoints_are_the_reconstructions() {
     );
 
     // The distortion of the α = 0 decoding is its definition against D_g(A).
-    let n = model.num_vertices();
+    let n = model.num_points();
     let mut meter = GeodesicMeter::new(n, model.faces()).unwrap();
     let expected = vertex_distortion(
         &meter.all_pairs(&first.positions, "decoding").unwrap(),
@@ -171,7 +173,8 @@ fn completion_of_a_cut_view_beats_the_mean_shape() {
     let mut model = fixture.open();
     let codes = training_code_vectors(&mut model, &fixture.data_dir);
     let mean_code = CodeStatistics::from_codes(&codes).unwrap().mean_code();
-    let mean_shape = model.decode(&[mean_code]).unwrap().remove(0);
+    let mean_shape = model.decode_codes(&[mean_code]).unwrap().remove(0);
+    let faces = model.faces().to_vec();
     let mut report = Vec::new();
     // Held-out poses (pose 2 is the test split) and a training pose, cut across different axes.
     for (case, (style, pose, normal)) in
@@ -183,7 +186,7 @@ fn completion_of_a_cut_view_beats_the_mean_shape() {
         let partial = cut_and_move(&truth, normal, 40 + case as u64);
         let started = std::time::Instant::now();
         let completion =
-            complete(&mut model, &partial, &codes, &CompletionOptions::default()).unwrap();
+            complete(&mut model, &faces, &partial, &codes, &CompletionOptions::default()).unwrap();
         let seconds = started.elapsed().as_secs_f64();
         let completed = aligned_error(&completion.positions, &truth);
         let from_mean = aligned_error(&mean_shape, &truth);
@@ -216,7 +219,7 @@ fn sampling_is_seeded_and_its_spread_scales_with_sigma() {
     let spread = |sigma: f64, model: &mut limp_train::TrainedModel| {
         let samples = sample_codes(&statistics, 16, sigma, 9).unwrap();
         assert_eq!(samples, sample_codes(&statistics, 16, sigma, 9).unwrap());
-        let shapes = model.decode(&samples).unwrap();
+        let shapes = model.decode_codes(&samples).unwrap();
         let n = shapes[0].len();
         // Mean over vertices of the distance to the samples' mean shape.
         let centre: Vec<[f64; 3]> = (0..n)
@@ -247,7 +250,7 @@ fn codes_round_trip_through_files_and_shape_names() {
             .contains("no_such_shape")
     );
 
-    let code = model.encode(&[&by_name.positions]).unwrap().remove(0);
+    let code = model.encode_shapes(&[&by_name.positions]).unwrap().remove(0);
     let codes = LatentCodes {
         latent: model.latent_split(),
         codes: vec![NamedCode { name: by_name.name.clone(), code: code.clone() }],
@@ -265,17 +268,18 @@ fn the_trained_decoder_vjp_matches_finite_differences() {
     let fixture = common::fixture();
     let mut model = fixture.open();
     let shape = fixture.shape(0, 0);
-    let code = model.encode(&[&shape]).unwrap().remove(0);
+    let code = model.encode_shapes(&[&shape]).unwrap().remove(0);
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let weights: Vec<[f64; 3]> = (0..model.num_vertices())
+    let weights: Vec<[f64; 3]> = (0..model.num_points())
         .map(|_| std::array::from_fn(|_| rng.gen_range(-1.0..1.0)))
         .collect();
-    let (points, gradient) = ShapeModel::decode_vjp(&mut model, &code, &weights).unwrap();
+    let (points, gradient) = model.decode_code_vjp(&code, &weights).unwrap();
     assert!(
-        mean_point_distance(&points, &model.decode(std::slice::from_ref(&code)).unwrap()[0]) < 1e-6
+        mean_point_distance(&points, &model.decode_codes(std::slice::from_ref(&code)).unwrap()[0])
+            < 1e-6
     );
     let inner = |model: &mut limp_train::TrainedModel, code: Vec<f32>| -> f64 {
-        let x = model.decode(&[code]).unwrap().remove(0);
+        let x = model.decode_codes(&[code]).unwrap().remove(0);
         x.iter().zip(&weights).map(|(p, w)| (0..3).map(|k| p[k] * w[k]).sum::<f64>()).sum()
     };
     // Along random unit directions (the decoder is piecewise linear: a small step stays on one

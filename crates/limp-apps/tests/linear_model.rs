@@ -49,7 +49,8 @@ fn completion_recovers_the_code_of_a_cut_moved_view() {
         // where a rigid motion compensates a wrong deformation.
         let options =
             CompletionOptions { restarts: training.len(), iterations: 300, ..Default::default() };
-        let completion = complete(&mut model, &partial, &training, &options).unwrap();
+        let faces = model.faces();
+        let completion = complete(&mut model, &faces, &partial, &training, &options).unwrap();
         for r in &completion.restarts {
             eprintln!("  {:?}: {:.4} -> {:.4}", r.start, r.initial.mean, r.best.mean);
         }
@@ -77,7 +78,8 @@ fn interpolation_of_a_linear_decoder_is_vertex_wise_linear() {
     let a = model.decode_one(&[0.5, -0.2, 0.1, 0.3]);
     let b = model.decode_one(&[-0.4, 0.6, -0.3, 0.0]);
     let options = InterpolationOptions { steps: 3, measure_distortion: true };
-    let result = interpolate(&mut model, &a, &b, &options).unwrap();
+    let faces = model.faces();
+    let result = interpolate(&mut model, &faces, &a, &b, &options).unwrap();
     let middle: Vec<[f64; 3]> =
         a.iter().zip(&b).map(|(p, q)| std::array::from_fn(|k| 0.5 * (p[k] + q[k]))).collect();
     assert!(mean_point_distance(&result.shapes[0].positions, &a) < 1e-6);

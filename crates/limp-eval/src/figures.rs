@@ -4,11 +4,10 @@
 //! MeshLab or Blender.
 
 use crate::EvalError;
-use crate::metrics::{EvalData, LatentModel, interpolated_target, vertex_distortion};
+use crate::metrics::{EvalData, interpolated_target, vertex_distortion};
 use heat_geodesics::{HeatGeodesicSolver, HeatOptions, Sources};
-use limp_apps::interpolate::lerp_code;
-use limp_apps::transfer::swap_code;
 use limp_data::align::{Reflections, align};
+use limp_model::ShapeCodec;
 use limp_render::{Frame, Image, LinePlot, RenderOptions, Series, View};
 use limp_train::StepLog;
 use std::collections::BTreeMap;
@@ -75,7 +74,7 @@ pub struct SequenceFrame {
 /// per-vertex distortion; each frame is aligned to `(1 − α) X_i + α X_j'` where `X_j'` is
 /// `X_j` aligned to `X_i`, so the sequence reads left to right without jumps.
 pub fn interpolation_sequence(
-    model: &mut dyn LatentModel,
+    model: &mut dyn ShapeCodec,
     data: &EvalData,
     (i, j): (usize, usize),
     steps: usize,
@@ -83,11 +82,12 @@ pub fn interpolation_sequence(
 ) -> Result<Vec<SequenceFrame>, EvalError> {
     let n = data.num_vertices();
     let (a, b) = (&data.shapes[i], &data.shapes[j]);
-    let codes = model.encode(&[&a.positions, &b.positions])?;
+    let codes = model.encode_shapes(&[&a.positions, &b.positions])?;
+    let split = model.latent_split();
     let alphas: Vec<f64> = (0..steps).map(|k| k as f64 / (steps.max(2) - 1) as f64).collect();
     let interpolated: Vec<Vec<f32>> =
-        alphas.iter().map(|&alpha| lerp_code(&codes[0], &codes[1], alpha)).collect();
-    let decodings = model.decode(&interpolated)?;
+        alphas.iter().map(|&alpha| split.lerp(&codes[0], &codes[1], alpha)).collect();
+    let decodings = model.decode_codes(&interpolated)?;
     let b_aligned = align(&b.positions, &a.positions, Reflections::Allow).apply_all(&b.positions);
     let mut solver = HeatGeodesicSolver::new(n, &data.faces, heat.clone())
         .map_err(|e| EvalError::Data { message: format!("the shared faces: {e}") })?;
@@ -133,7 +133,7 @@ fn render(
 /// Writes an interpolation sequence as one PNG strip (inputs in grey at both ends, decodings
 /// coloured by distortion) and one coloured PLY per decoding, under `out`. Returns the PNG.
 pub fn write_interpolation_figure(
-    model: &mut dyn LatentModel,
+    model: &mut dyn ShapeCodec,
     data: &EvalData,
     pair: (usize, usize),
     out: &Path,
@@ -204,7 +204,7 @@ fn labels(data: &EvalData, max: usize, of: impl Fn(usize) -> String) -> Vec<(Str
 /// Writes the style × pose grid: row s, column p shows `dec(z_int(style s) | z_ext(pose p))`,
 /// the codes taken from the first shape of each style and of each pose. Returns the PNG.
 pub fn write_style_pose_grid(
-    model: &mut dyn LatentModel,
+    model: &mut dyn ShapeCodec,
     data: &EvalData,
     out: &Path,
     options: &FigureOptions,
@@ -212,14 +212,14 @@ pub fn write_style_pose_grid(
     let styles = labels(data, options.grid_max, |k| data.shapes[k].style.clone());
     let poses = labels(data, options.grid_max, |k| data.shapes[k].pose.clone());
     let inputs: Vec<&[[f64; 3]]> = data.shapes.iter().map(|s| s.positions.as_slice()).collect();
-    let codes = model.encode(&inputs)?;
+    let codes = model.encode_shapes(&inputs)?;
     let split = model.latent_split();
     let swapped: Vec<Vec<f32>> = styles
         .iter()
         .flat_map(|&(_, s)| poses.iter().map(move |&(_, p)| (s, p)))
-        .map(|(s, p)| swap_code(&codes[s], &codes[p], split))
+        .map(|(s, p)| split.swap(&codes[s], &codes[p]))
         .collect();
-    let decodings = model.decode(&swapped)?;
+    let decodings = model.decode_codes(&swapped)?;
     // Each decoding aligned to its style's shape, so rows share an orientation.
     let aligned: Vec<Vec<[f64; 3]>> = decodings
         .iter()

@@ -1,8 +1,10 @@
 //! Evaluation of LIMP models: the numbers of the paper's Table 1 and the figures.
 //!
 //! - [`metrics`]: interpolation error, disentanglement error, reconstruction error and per-vertex
-//!   metric distortion, exactly as DESIGN.md §8 defines them, on any [`LatentModel`] (a trained
-//!   run is one: [`limp_train::TrainedModel`]).
+//!   metric distortion, exactly as DESIGN.md §8 defines them, on any
+//!   [`ShapeCodec`](limp_model::ShapeCodec) (a trained run is one: [`limp_train::TrainedModel`]);
+//!   interpolated and swapped codes come from the model's
+//!   [`LatentSplit`](limp_model::LatentSplit) (`lerp`, `swap`).
 //! - [`report`]: the report as Markdown, each number with its definition.
 //! - [`figures`]: interpolation sequences coloured by per-vertex distortion, the style × pose
 //!   grid of decoded swaps, loss curves (PNG through `limp-render`; PLY with vertex colours).
@@ -27,7 +29,7 @@ pub mod figures;
 pub mod metrics;
 pub mod report;
 
-pub use metrics::{EvalData, EvalOptions, EvalReport, EvalSplit, LatentModel, evaluate};
+pub use metrics::{EvalData, EvalOptions, EvalReport, EvalSplit, evaluate};
 
 /// Why an evaluation failed.
 #[derive(Debug, thiserror::Error)]
@@ -44,7 +46,7 @@ pub enum EvalError {
     Train(#[from] limp_train::TrainError),
     /// The model refused a shape or code (wrong size, not finite) or failed to encode/decode.
     #[error(transparent)]
-    Model(#[from] limp_apps::AppError),
+    Model(#[from] limp_model::ModelError),
     /// Writing an output failed.
     #[error("{path}: {source}")]
     Io {

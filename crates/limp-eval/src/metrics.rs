@@ -3,20 +3,16 @@
 //! This is based on: Cosmo et al., "LIMP: Learning Latent Shape Representations with Metric
 //! Preservation Priors", ECCV 2020, §4 (Table 1: interpolation and disentanglement errors).
 //!
-//! Every metric compares decodings with the data; the model is anything that implements
-//! [`LatentModel`]. Geodesic distances of decodings use the same heat method and options as the
-//! dataset's cached targets (robust, t = h², symmetrized), so a perfect decoding scores 0.
+//! Every metric compares decodings with the data; the model is any [`ShapeCodec`] (a trained
+//! run, [`limp_train::TrainedModel`], is one; the tests use exact oracles). Geodesic distances
+//! of decodings use the same heat method and options as the dataset's cached targets (robust,
+//! t = h², symmetrized), so a perfect decoding scores 0.
 
 use crate::EvalError;
 use heat_geodesics::{HeatGeodesicSolver, Sources};
-use limp_apps::interpolate::lerp_code;
-use limp_apps::transfer::swap_code;
 use limp_data::align::{Reflections, align, diameter, mean_point_distance};
+use limp_model::ShapeCodec;
 use serde::{Deserialize, Serialize};
-
-/// A model that maps shapes to latent codes and back (a trained LIMP run, or a test oracle):
-/// `limp-apps`' trait, implemented there for [`limp_train::TrainedModel`].
-pub use limp_apps::LatentModel;
 
 /// One shape of the evaluation data.
 #[derive(Debug, Clone, PartialEq)]
@@ -355,7 +351,7 @@ pub fn disentanglement_triples(data: &EvalData) -> Vec<(usize, usize, usize)> {
 /// per-vertex distortion on pairs of `options.split`, disentanglement error on every swap that
 /// has a ground truth in the data.
 pub fn evaluate(
-    model: &mut dyn LatentModel,
+    model: &mut dyn ShapeCodec,
     data: &EvalData,
     options: &EvalOptions,
 ) -> Result<EvalReport, EvalError> {
@@ -365,12 +361,12 @@ pub fn evaluate(
     }
     let split = model.latent_split();
     let inputs: Vec<&[[f64; 3]]> = data.shapes.iter().map(|s| s.positions.as_slice()).collect();
-    let codes = model.encode(&inputs)?;
+    let codes = model.encode_shapes(&inputs)?;
     let diameters: Vec<f64> = data.shapes.iter().map(|s| diameter(&s.positions)).collect();
     let percent = |distance: f64, k: usize| 100.0 * distance / diameters[k].max(f64::MIN_POSITIVE);
 
     // ---- Reconstruction -------------------------------------------------------------------
-    let reconstructions = model.decode(&codes)?;
+    let reconstructions = model.decode_codes(&codes)?;
     let reconstruction: Vec<ShapeError> = data
         .shapes
         .iter()
@@ -411,8 +407,8 @@ pub fn evaluate(
             });
         }
         let interpolated: Vec<Vec<f32>> =
-            options.alphas.iter().map(|&alpha| lerp_code(&codes[i], &codes[j], alpha)).collect();
-        let decodings = model.decode(&interpolated)?;
+            options.alphas.iter().map(|&alpha| split.lerp(&codes[i], &codes[j], alpha)).collect();
+        let decodings = model.decode_codes(&interpolated)?;
         for (&alpha, decoding) in options.alphas.iter().zip(&decodings) {
             let Ok(distances) = solver.distances(decoding, &Sources::All) else {
                 failed_decodings += 1;
@@ -463,8 +459,8 @@ pub fn evaluate(
     // ---- Disentanglement --------------------------------------------------------------------
     let triples = evenly_spaced(&disentanglement_triples(data), options.max_disentanglement_pairs);
     let swapped: Vec<Vec<f32>> =
-        triples.iter().map(|&(i, j, _)| swap_code(&codes[i], &codes[j], split)).collect();
-    let swapped_decodings = model.decode(&swapped)?;
+        triples.iter().map(|&(i, j, _)| split.swap(&codes[i], &codes[j])).collect();
+    let swapped_decodings = model.decode_codes(&swapped)?;
     let disentanglement: Vec<SwapSample> = triples
         .iter()
         .zip(&swapped_decodings)

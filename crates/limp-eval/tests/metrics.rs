@@ -2,12 +2,16 @@
 //! is (style parameter | pose parameter): its swaps are exact, so the disentanglement error is
 //! zero; a model that mixes the two blocks is caught.
 
+use std::path::Path;
+
 use heat_geodesics::Sources;
-use limp_apps::AppError;
 use limp_data::align::diameter;
 use limp_eval::metrics::{self, EvalShape, aligned_distance};
-use limp_eval::{EvalData, EvalOptions, EvalSplit, LatentModel, evaluate};
-use limp_model::LatentSplit;
+use limp_eval::{EvalData, EvalOptions, EvalSplit, evaluate};
+use limp_model::{
+    CheckpointError, Encoding, ExternalLoss, LatentPlan, LatentSplit, Mode, ModelConfig,
+    ModelError, Preset, ShapeCodec, StepReport,
+};
 
 const STYLES: [f64; 3] = [1.0, 1.35, 1.7];
 const POSES: [f64; 3] = [0.0, 0.6, 1.2];
@@ -62,29 +66,56 @@ fn family() -> Family {
 }
 
 /// Encodes a shape of the family as its (style, pose) parameters (found by matching the grid),
-/// decodes parameters into the family's shape. With `mixed`, decoding reads the blocks swapped.
+/// decodes parameters into the family's shape, then moves every decoded point by `map` (the
+/// identity unless a test says otherwise). With `mixed`, decoding reads the blocks swapped.
+/// It computes in f64; the [`ShapeCodec`] interface rounds shapes to f32 on the way in and
+/// decodings on the way out, as a network's does. It is never trained.
 struct Oracle<'a> {
     family: &'a Family,
     mixed: bool,
+    map: Box<dyn Fn([f64; 3]) -> [f64; 3]>,
+    config: ModelConfig,
 }
 
-impl LatentModel for Oracle<'_> {
-    fn latent_split(&self) -> LatentSplit {
-        LatentSplit { intrinsic: 1, extrinsic: 1 }
+impl<'a> Oracle<'a> {
+    fn new(family: &'a Family, mixed: bool) -> Self {
+        // Only N and the split are read: the widths of a preset are those of no network here.
+        let mut config = ModelConfig::preset(Preset::Small, family.template.len());
+        config.latent = LatentSplit { intrinsic: 1, extrinsic: 1 };
+        Self { family, mixed, map: Box::new(|p| p), config }
     }
-    fn encode(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, AppError> {
-        Ok(shapes
-            .iter()
-            .map(|x| {
-                let k = self.family.data.shapes.iter().position(|s| s.positions == *x).unwrap();
-                vec![STYLES[k / 3] as f32, POSES[k % 3] as f32]
+
+    /// The oracle with every decoded point moved by `map`.
+    fn mapped(self, map: impl Fn([f64; 3]) -> [f64; 3] + 'static) -> Self {
+        Self { map: Box::new(map), ..self }
+    }
+}
+
+impl ShapeCodec for Oracle<'_> {
+    fn config(&self) -> &ModelConfig {
+        &self.config
+    }
+    fn mode(&self) -> Mode {
+        Mode::Eval
+    }
+    fn set_mode(&mut self, _: Mode) {}
+    fn encode(&mut self, positions: &[[f32; 3]]) -> Result<Encoding, ModelError> {
+        let as_f32 = |x: &[[f64; 3]]| x.iter().map(|p| p.map(|c| c as f32)).collect::<Vec<_>>();
+        let mean: Vec<f32> = positions
+            .chunks(self.family.template.len())
+            .flat_map(|x| {
+                let k = self.family.data.shapes.iter().position(|s| as_f32(&s.positions) == x);
+                let k = k.expect("a shape of the family");
+                [STYLES[k / 3] as f32, POSES[k % 3] as f32]
             })
-            .collect())
+            .collect();
+        let batch = mean.len() / 2;
+        Ok(Encoding { log_variance: vec![0.0; mean.len()], mean, batch, latent: 2 })
     }
-    fn decode(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, AppError> {
+    fn decode(&mut self, codes: &[f32]) -> Result<Vec<[f32; 3]>, ModelError> {
         Ok(codes
-            .iter()
-            .map(|z| {
+            .chunks(2)
+            .flat_map(|z| {
                 let (style, pose) = (f64::from(z[0]), f64::from(z[1]));
                 if self.mixed {
                     shape(&self.family.template, 1.0 + pose / 2.0, style - 1.0)
@@ -92,7 +123,33 @@ impl LatentModel for Oracle<'_> {
                     shape(&self.family.template, style, pose)
                 }
             })
+            .map(|p| (self.map)(p).map(|c| c as f32))
             .collect())
+    }
+    fn decode_vjp(
+        &mut self,
+        _: &[f32],
+        _: &[[f32; 3]],
+    ) -> Result<(Vec<[f32; 3]>, Vec<f32>), ModelError> {
+        unreachable!("the evaluation pulls nothing back")
+    }
+    fn step(&self) -> u64 {
+        0
+    }
+    fn set_learning_rate(&mut self, _: f64) {}
+    fn train_step(
+        &mut self,
+        _: &[[f32; 3]],
+        _: &LatentPlan,
+        _: &mut dyn ExternalLoss,
+    ) -> Result<StepReport, ModelError> {
+        unreachable!("the oracle is never trained")
+    }
+    fn first_non_finite_weight(&self) -> Option<(String, usize, f32)> {
+        None
+    }
+    fn save_checkpoint(&self, _: &Path) -> Result<(), CheckpointError> {
+        unreachable!("the oracle is never saved")
     }
 }
 
@@ -100,8 +157,7 @@ impl LatentModel for Oracle<'_> {
 fn exact_swaps_score_zero_and_mixed_codes_do_not() {
     let family = family();
     let options = EvalOptions { split: EvalSplit::All, ..EvalOptions::default() };
-    let report =
-        evaluate(&mut Oracle { family: &family, mixed: false }, &family.data, &options).unwrap();
+    let report = evaluate(&mut Oracle::new(&family, false), &family.data, &options).unwrap();
     // 3 styles × 3 poses: each shape swaps with the 4 shapes of another style and pose.
     assert_eq!(report.disentanglement.len(), 36);
     assert!(report.disentanglement_percent.unwrap() < 1e-4, "{report:?}");
@@ -109,8 +165,7 @@ fn exact_swaps_score_zero_and_mixed_codes_do_not() {
     // A swap that did nothing would be far off: the baseline is the style shape itself.
     assert!(report.disentanglement_baseline_percent.unwrap() > 1.0);
 
-    let mixed =
-        evaluate(&mut Oracle { family: &family, mixed: true }, &family.data, &options).unwrap();
+    let mixed = evaluate(&mut Oracle::new(&family, true), &family.data, &options).unwrap();
     assert!(mixed.disentanglement_percent.unwrap() > 1.0, "{:?}", mixed.disentanglement_percent);
 }
 
@@ -119,7 +174,7 @@ fn exact_swaps_score_zero_and_mixed_codes_do_not() {
 fn interpolation_error_follows_its_definition() {
     let family = family();
     let options = EvalOptions { split: EvalSplit::Train, max_pairs: 5, ..EvalOptions::default() };
-    let mut oracle = Oracle { family: &family, mixed: false };
+    let mut oracle = Oracle::new(&family, false);
     let report = evaluate(&mut oracle, &family.data, &options).unwrap();
     assert_eq!(report.interpolation.len(), 5 * 3);
     let heat = limp_data::HeatGeodesicDistances::default().options;
@@ -130,7 +185,7 @@ fn interpolation_error_follows_its_definition() {
         let (i, j) = (index(&sample.first), index(&sample.second));
         assert!(!family.data.shapes[i].test && !family.data.shapes[j].test);
         let codes = oracle
-            .encode(&[&family.data.shapes[i].positions, &family.data.shapes[j].positions])
+            .encode_shapes(&[&family.data.shapes[i].positions, &family.data.shapes[j].positions])
             .unwrap();
         let code: Vec<f32> = (0..2)
             .map(|k| {
@@ -138,7 +193,7 @@ fn interpolation_error_follows_its_definition() {
                     as f32
             })
             .collect();
-        let decoded = oracle.decode(&[code]).unwrap().remove(0);
+        let decoded = oracle.decode_codes(&[code]).unwrap().remove(0);
         let d =
             heat_geodesics::geodesic_distances(&decoded, &family.data.faces, &Sources::All, &heat)
                 .unwrap()
@@ -160,7 +215,7 @@ fn interpolation_error_follows_its_definition() {
             "{sample:?} vs {expected}"
         );
         // Against the decoded endpoints: the target interpolates the reconstructions' geodesics.
-        let ends = oracle.decode(&codes).unwrap();
+        let ends = oracle.decode_codes(&codes).unwrap();
         let end_geodesics: Vec<Vec<f64>> = ends
             .iter()
             .map(|x| {
@@ -200,16 +255,14 @@ fn interpolation_error_follows_its_definition() {
 fn endpoints_of_an_exact_model_have_no_interpolation_error() {
     let family = family();
     let options = EvalOptions { alphas: vec![0.0, 1.0], max_pairs: 6, ..EvalOptions::default() };
-    let report =
-        evaluate(&mut Oracle { family: &family, mixed: false }, &family.data, &options).unwrap();
+    let report = evaluate(&mut Oracle::new(&family, false), &family.data, &options).unwrap();
     assert_eq!(report.interpolation.len(), 2 * 3, "the 3 test shapes make 3 pairs");
     for sample in &report.interpolation {
         assert!(sample.error < 1e-6, "{sample:?}");
     }
     // The same pairs at α = ½ are not free.
     let options = EvalOptions { alphas: vec![0.5], ..options };
-    let report =
-        evaluate(&mut Oracle { family: &family, mixed: false }, &family.data, &options).unwrap();
+    let report = evaluate(&mut Oracle::new(&family, false), &family.data, &options).unwrap();
     assert!(report.interpolation.iter().all(|s| s.error > 1e-4), "{:?}", report.interpolation);
 }
 
@@ -221,7 +274,7 @@ fn decodings_are_measured_with_the_metric_of_the_targets() {
     let mut family = family();
     let options = EvalOptions { alphas: vec![0.0, 1.0], max_pairs: 3, ..EvalOptions::default() };
     let worst = |family: &Family, options: &EvalOptions| {
-        let report = evaluate(&mut Oracle { family, mixed: false }, &family.data, options).unwrap();
+        let report = evaluate(&mut Oracle::new(family, false), &family.data, options).unwrap();
         report.interpolation.iter().map(|s| s.error).fold(0.0, f64::max)
     };
     assert!(worst(&family, &options) < 1e-6);
@@ -241,19 +294,8 @@ fn decodings_are_measured_with_the_metric_of_the_targets() {
 /// The oracle's decodings shrunk by 10 %: a reconstruction error that the interpolation error
 /// sees at every α, and that the error against the decoded endpoints does not see at all (the
 /// heat method with t ∝ h² is scale-equivariant and the distortion is relative).
-struct Shrunk<'a>(Oracle<'a>);
-
-impl LatentModel for Shrunk<'_> {
-    fn latent_split(&self) -> LatentSplit {
-        self.0.latent_split()
-    }
-    fn encode(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, AppError> {
-        self.0.encode(shapes)
-    }
-    fn decode(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, AppError> {
-        let shrink = |x: Vec<[f64; 3]>| x.into_iter().map(|p| p.map(|c| 0.9 * c)).collect();
-        Ok(self.0.decode(codes)?.into_iter().map(shrink).collect())
-    }
+fn shrunk(family: &Family) -> Oracle<'_> {
+    Oracle::new(family, false).mapped(|p| p.map(|c| 0.9 * c))
 }
 
 #[test]
@@ -261,11 +303,8 @@ fn the_error_against_decoded_endpoints_ignores_the_reconstruction_error() {
     let family = family();
     let options =
         EvalOptions { alphas: vec![0.0, 0.5, 1.0], max_pairs: 3, ..EvalOptions::default() };
-    let exact =
-        evaluate(&mut Oracle { family: &family, mixed: false }, &family.data, &options).unwrap();
-    let shrunk =
-        evaluate(&mut Shrunk(Oracle { family: &family, mixed: false }), &family.data, &options)
-            .unwrap();
+    let exact = evaluate(&mut Oracle::new(&family, false), &family.data, &options).unwrap();
+    let shrunk = evaluate(&mut shrunk(&family), &family.data, &options).unwrap();
     for (e, s) in exact.interpolation.iter().zip(&shrunk.interpolation) {
         let (e_decoded, s_decoded) =
             (e.decoded_endpoints_error.unwrap(), s.decoded_endpoints_error.unwrap());
@@ -311,12 +350,9 @@ fn helpers_match_their_definitions() {
     let mirrored: Vec<[f64; 3]> = points.iter().map(|p| [-p[0] + 2.0, p[1], p[2]]).collect();
     assert!(aligned_distance(&mirrored, &points) < 1e-9);
     let split = LatentSplit { intrinsic: 2, extrinsic: 1 };
-    assert_eq!(
-        limp_apps::transfer::swap_code(&[1.0, 2.0, 3.0], &[4.0, 5.0, 6.0], split),
-        vec![1.0, 2.0, 6.0]
-    );
+    assert_eq!(split.swap(&[1.0, 2.0, 3.0], &[4.0, 5.0, 6.0]), vec![1.0, 2.0, 6.0]);
     assert_eq!(metrics::evenly_spaced(&[0, 1, 2, 3, 4, 5], 3), vec![0, 2, 4]);
-    assert_eq!(limp_apps::interpolate::lerp_code(&[0.0, 2.0], &[1.0, 0.0], 0.25), vec![0.25, 1.5]);
+    assert_eq!(split.lerp(&[0.0, 2.0, 0.0], &[1.0, 0.0, 0.0], 0.25), vec![0.25, 1.5, 0.0]);
     // Distortion: a zero target gives infinity where the decoding differs, never NaN.
     let collapsed = metrics::vertex_distortion(&[0.0, 1.0, 1.0, 0.0], &[0.0; 4], 2);
     assert_eq!(collapsed, vec![f64::INFINITY, f64::INFINITY]);
@@ -324,7 +360,7 @@ fn helpers_match_their_definitions() {
     let family = family();
     let markdown = limp_eval::report::to_markdown(
         &evaluate(
-            &mut Oracle { family: &family, mixed: false },
+            &mut Oracle::new(&family, false),
             &family.data,
             &EvalOptions { max_pairs: 2, max_disentanglement_pairs: 2, ..EvalOptions::default() },
         )
@@ -332,35 +368,6 @@ fn helpers_match_their_definitions() {
         "oracle",
     );
     assert!(markdown.contains("interpolation error") && markdown.contains("Definitions"));
-}
-
-/// The exact oracle, with every decoding mapped through a fixed orthogonal matrix.
-struct Moved<'a> {
-    oracle: Oracle<'a>,
-    matrix: [[f64; 3]; 3],
-}
-
-impl LatentModel for Moved<'_> {
-    fn latent_split(&self) -> LatentSplit {
-        self.oracle.latent_split()
-    }
-    fn encode(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, AppError> {
-        self.oracle.encode(shapes)
-    }
-    fn decode(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, AppError> {
-        let m = self.matrix;
-        Ok(self
-            .oracle
-            .decode(codes)?
-            .into_iter()
-            .map(|shape| {
-                shape
-                    .iter()
-                    .map(|p| [0, 1, 2].map(|r| m[r][0] * p[0] + m[r][1] * p[1] + m[r][2] * p[2]))
-                    .collect()
-            })
-            .collect())
-    }
 }
 
 #[test]
@@ -374,7 +381,10 @@ fn the_frame_of_the_decodings_is_measured() {
     for (matrix, degrees, is_mirrored) in
         [(identity, Some(0.0), false), (tilted, Some(30.0), false), (mirrored, None, true)]
     {
-        let mut model = Moved { oracle: Oracle { family: &family, mixed: false }, matrix };
+        // The exact oracle, with every decoding mapped through a fixed orthogonal matrix.
+        let mut model = Oracle::new(&family, false).mapped(move |p| {
+            [0, 1, 2].map(|r| matrix[r][0] * p[0] + matrix[r][1] * p[1] + matrix[r][2] * p[2])
+        });
         let report = evaluate(&mut model, &family.data, &options).unwrap();
         for r in &report.reconstruction {
             // Aligned, the decoding is exact whatever its frame.

@@ -1,4 +1,5 @@
-//! The backend-neutral interface that the trainer and the applications program against.
+//! The backend-neutral model interface that the trainer, the applications and the evaluation
+//! program against.
 //!
 //! # Design: one training step as a latent plan
 //!
@@ -15,15 +16,24 @@
 //!   returns the loss and ∂loss/∂positions;
 //! - [`ShapeCodec::train_step`] does encode → sample (`z = μ + σ ε` in train mode, `μ` in eval
 //!   mode) → form the plan's codes → decode them all in one decoder call → callback →
-//!   backward (external gradient + `kl_weight · KL`) → Adam, and returns the loss terms.
+//!   backward (external gradient + `kl_weight · KL`) → optimizer step, and returns the loss
+//!   terms.
 //!
-//! The dfdx VAE ([`DfdxVae`](crate::DfdxVae)) is one implementation; another backend only has
-//! to implement this trait.
+//! # Design: one trait for every user
+//!
+//! [`ShapeCodec`] is the only model interface: the trainer, the applications (encode, decode,
+//! the decoder's VJP for shape completion) and the evaluation all program against it. Its
+//! required methods are the f32 network's; its provided methods take and return shapes as f64
+//! positions, the one conversion between the two. [`TrainableCodec`] adds the constructors a
+//! trainer needs. The dfdx VAE ([`DfdxVae`](crate::DfdxVae)) is one implementation; another
+//! backend only has to implement these two traits (the tests of `limp-train` train a linear
+//! codec without dfdx through the same loop).
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::adam::AdamConfig;
 use crate::config::{LatentSplit, ModelConfig};
 use crate::error::{CheckpointError, ModelError};
 use crate::layers::Mode;
@@ -154,9 +164,35 @@ pub struct Encoding {
     pub latent: usize,
 }
 
-/// A shape autoencoder the trainer and the applications can drive (object safe).
+/// How a codec is built for a new run (none of this changes the network's shapes).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainingOptions {
+    /// Adam hyperparameters.
+    pub adam: AdamConfig,
+    /// Seed of the RNG behind the initial weights and the sampling noise (default 0).
+    pub seed: u64,
+}
+
+/// A shape autoencoder: codes `z = (z_int | z_ext)` ↔ shapes of N points in correspondence.
+/// The one model interface of the workspace: the trainer drives it, the applications and the
+/// evaluation use it (object safe: they take `&mut dyn ShapeCodec`).
+///
+/// The network computes in f32, so the required methods take and return f32 buffers. The
+/// applications hold shapes as f64 positions; the provided methods [`encode_shapes`],
+/// [`decode_codes`] and [`decode_code_vjp`] are the one place where shapes and codes are checked
+/// against the model's sizes and converted (`as f32` in, `f64::from` out). Implementations keep
+/// them as they are (a wrapper, as `limp_train::TrainedModel`, hands them to what it wraps).
+///
+/// Building a codec is not part of this trait: see [`TrainableCodec`].
+///
+/// [`encode_shapes`]: ShapeCodec::encode_shapes
+/// [`decode_codes`]: ShapeCodec::decode_codes
+/// [`decode_code_vjp`]: ShapeCodec::decode_code_vjp
 pub trait ShapeCodec {
-    /// The sizes.
+    // === Sizes and semantics
+
+    /// The sizes (N, the latent split, the network's widths).
     fn config(&self) -> &ModelConfig;
     /// The latent split `(z_int | z_ext)`.
     fn latent_split(&self) -> LatentSplit {
@@ -170,13 +206,36 @@ pub trait ShapeCodec {
     fn mode(&self) -> Mode;
     /// Switches train/eval semantics.
     fn set_mode(&mut self, mode: Mode);
-    /// Training steps done.
-    fn step(&self) -> u64;
+
+    // === Encode, decode, and the decoder's vector-Jacobian product (f32)
+
     /// Encodes `B × N` points (B = `positions.len() / N`) into μ and log σ². In train mode batch
     /// norm uses (and updates) batch statistics, as PyTorch does.
     fn encode(&mut self, positions: &[[f32; 3]]) -> Result<Encoding, ModelError>;
     /// Decodes `M × L` codes (row-major) into `M × N` points.
     fn decode(&mut self, codes: &[f32]) -> Result<Vec<[f32; 3]>, ModelError>;
+    /// Decodes `M × L` codes (row-major, as [`decode`](ShapeCodec::decode)) and pulls a
+    /// cotangent of the decoded points back to the codes: returns the `M × N` decoded points
+    /// and `∂⟨points_bar, decode(codes)⟩/∂codes` (`M × L`, row-major).
+    ///
+    /// This is what an optimization over the latent space (shape completion, fitting a code to
+    /// data) needs. It runs in the current mode, as `decode` does (in eval mode each code is
+    /// decoded independently; in train mode a decoder's batch norm couples the rows and updates
+    /// its running statistics); it keeps no parameter gradient and leaves the optimizer's state
+    /// untouched.
+    fn decode_vjp(
+        &mut self,
+        codes: &[f32],
+        points_bar: &[[f32; 3]],
+    ) -> Result<(Vec<[f32; 3]>, Vec<f32>), ModelError>;
+
+    // === Training
+
+    /// Training steps done.
+    fn step(&self) -> u64;
+    /// Sets the optimizer's step size for the next updates (a learning-rate schedule calls it
+    /// before each step; the optimizer's state is kept).
+    fn set_learning_rate(&mut self, learning_rate: f64);
     /// One optimization step; see the module docs.
     fn train_step(
         &mut self,
@@ -184,9 +243,101 @@ pub trait ShapeCodec {
         plan: &LatentPlan,
         loss: &mut dyn ExternalLoss,
     ) -> Result<StepReport, ModelError>;
-    /// Writes weights, config, optimizer state, step and RNG state atomically.
+    /// The first weight (or running statistic) that is NaN or infinite, as (tensor name, index,
+    /// value): after a diverging update the model can no longer be trained or saved.
+    fn first_non_finite_weight(&self) -> Option<(String, usize, f32)>;
+    /// Writes everything a resumed run needs (weights, config, optimizer state, step, RNG
+    /// state) atomically, so that [`TrainableCodec::from_checkpoint`] restores it.
     fn save_checkpoint(&self, path: &Path) -> Result<(), CheckpointError>;
-    /// Restores a checkpoint written for the same config (anything else is an error and leaves
-    /// the model unchanged).
-    fn load_checkpoint(&mut self, path: &Path) -> Result<(), CheckpointError>;
+
+    // === Shapes as f64 positions (provided)
+
+    /// μ of each shape: one code of the latent width per shape, in order (an empty list gives
+    /// no codes). Each shape must have N vertices with finite coordinates (in f32).
+    fn encode_shapes(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, ModelError> {
+        let n = self.num_points();
+        let mut points = Vec::with_capacity(shapes.len() * n);
+        for (shape, positions) in shapes.iter().enumerate() {
+            if positions.len() != n {
+                return Err(ModelError::ShapeSize { shape, expected: n, found: positions.len() });
+            }
+            let start = points.len();
+            points.extend(positions.iter().map(|p| p.map(|c| c as f32)));
+            if let Some(vertex) =
+                points[start..].iter().position(|p| p.iter().any(|c| !c.is_finite()))
+            {
+                return Err(ModelError::NonFiniteVertex { shape, vertex });
+            }
+        }
+        if shapes.is_empty() {
+            return Ok(Vec::new());
+        }
+        let encoding = self.encode(&points)?;
+        let latent = self.latent_split().total();
+        if encoding.batch != shapes.len() || encoding.latent != latent {
+            return Err(ModelError::WrongLength {
+                what: "encoding (one μ of the latent width per shape)",
+                expected: shapes.len() * latent,
+                found: encoding.batch * encoding.latent,
+            });
+        }
+        Ok(encoding.mean.chunks(latent).map(<[f32]>::to_vec).collect())
+    }
+
+    /// One shape of N f64 positions per code, in order (no codes give no shapes). Each code
+    /// must have the latent width.
+    fn decode_codes(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, ModelError> {
+        let latent = self.latent_split().total();
+        if let Some(code) = codes.iter().position(|c| c.len() != latent) {
+            return Err(ModelError::CodeSize { code, expected: latent, found: codes[code].len() });
+        }
+        if codes.is_empty() {
+            return Ok(Vec::new());
+        }
+        let points = self.decode(&codes.concat())?;
+        let n = self.num_points();
+        if points.len() != codes.len() * n {
+            return Err(ModelError::WrongLength {
+                what: "decoded points (N per code)",
+                expected: codes.len() * n,
+                found: points.len(),
+            });
+        }
+        Ok(points.chunks(n).map(|s| s.iter().map(|p| p.map(f64::from)).collect()).collect())
+    }
+
+    /// Decodes one code and pulls an f64 cotangent of its N decoded points back to it: the
+    /// decoded points and `∂⟨points_bar, decode(code)⟩/∂code`, in f64.
+    fn decode_code_vjp(
+        &mut self,
+        code: &[f32],
+        points_bar: &[[f64; 3]],
+    ) -> Result<(Vec<[f64; 3]>, Vec<f64>), ModelError> {
+        let latent = self.latent_split().total();
+        if code.len() != latent {
+            return Err(ModelError::CodeSize { code: 0, expected: latent, found: code.len() });
+        }
+        let bar: Vec<[f32; 3]> = points_bar.iter().map(|p| p.map(|c| c as f32)).collect();
+        let (points, gradient) = self.decode_vjp(code, &bar)?;
+        Ok((
+            points.iter().map(|p| p.map(f64::from)).collect(),
+            gradient.iter().map(|&g| f64::from(g)).collect(),
+        ))
+    }
+}
+
+/// The constructors of a [`ShapeCodec`] that a trainer needs: an untrained model for a new run,
+/// and the model of a run restored from its checkpoint (to resume it, or to use it).
+///
+/// They are a trait of their own for two reasons. A constructor returns `Self`, which a
+/// `dyn ShapeCodec` cannot; and not every codec is made this way: the exact models of the
+/// tests are built from their data, and [`DfdxVae`](crate::DfdxVae) implements them only on
+/// the CPU, where it makes its own device (on another device the caller hands the device to
+/// [`DfdxVae::with_device`](crate::DfdxVae::with_device)).
+pub trait TrainableCodec: ShapeCodec + Sized {
+    /// A new, untrained model of `config`, its initial weights drawn from `options.seed`.
+    fn build(config: ModelConfig, options: TrainingOptions) -> Result<Self, ModelError>;
+    /// The model written by [`ShapeCodec::save_checkpoint`] (its config comes from the file),
+    /// ready to continue where it stopped.
+    fn from_checkpoint(path: &Path) -> Result<Self, CheckpointError>;
 }

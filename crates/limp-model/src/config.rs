@@ -47,6 +47,71 @@ impl LatentSplit {
     pub fn extrinsic_range(&self) -> std::ops::Range<usize> {
         self.intrinsic..self.total()
     }
+
+    /// `(1−α) a + α b`, coordinate by coordinate (computed in f64), for codes of this split's
+    /// width. At α = 0 and α = 1 it returns `a` and `b` exactly.
+    pub fn lerp(&self, a: &[f32], b: &[f32], alpha: f64) -> Vec<f32> {
+        self.check_widths("lerp", a, b);
+        let mut code = a.to_vec();
+        lerp_into(&mut code, a, b, alpha);
+        code
+    }
+
+    /// `(lerp(z_int(source), z_int(target), α) | z_ext(source))`: the style moves towards
+    /// `target`'s, the pose of `source` stays (the plan's
+    /// [`DecodedCode::intrinsic_interpolation`](crate::DecodedCode::intrinsic_interpolation)).
+    pub fn lerp_intrinsic(&self, source: &[f32], target: &[f32], alpha: f64) -> Vec<f32> {
+        self.check_widths("lerp_intrinsic", source, target);
+        let block = self.intrinsic_range();
+        let mut code = source.to_vec();
+        lerp_into(&mut code[block.clone()], &source[block.clone()], &target[block], alpha);
+        code
+    }
+
+    /// `(z_int(source) | lerp(z_ext(source), z_ext(target), α))`: the pose moves towards
+    /// `target`'s, the style of `source` stays (the plan's
+    /// [`DecodedCode::extrinsic_interpolation`](crate::DecodedCode::extrinsic_interpolation)).
+    pub fn lerp_extrinsic(&self, source: &[f32], target: &[f32], alpha: f64) -> Vec<f32> {
+        self.check_widths("lerp_extrinsic", source, target);
+        let block = self.extrinsic_range();
+        let mut code = source.to_vec();
+        lerp_into(&mut code[block.clone()], &source[block.clone()], &target[block], alpha);
+        code
+    }
+
+    /// `(z_int(style) | z_ext(pose))`: the style (intrinsic block) of one code with the pose
+    /// (extrinsic block) of another (the plan's [`DecodedCode::swap`](crate::DecodedCode::swap)).
+    pub fn swap(&self, style: &[f32], pose: &[f32]) -> Vec<f32> {
+        self.check_widths("swap", style, pose);
+        let mut code = style.to_vec();
+        code[self.extrinsic_range()].copy_from_slice(&pose[self.extrinsic_range()]);
+        code
+    }
+
+    /// Codes of another width are a contract violation of the caller (the model's codes all
+    /// have its split's width).
+    fn check_widths(&self, what: &str, a: &[f32], b: &[f32]) {
+        assert!(
+            a.len() == self.total() && b.len() == self.total(),
+            "LatentSplit::{what}: codes of {} and {} entries for a latent width of {}",
+            a.len(),
+            b.len(),
+            self.total()
+        );
+    }
+}
+
+/// `out = (1−α) a + α b` in f64, rounded to f32; `a` and `b` themselves at α = 0 and 1.
+fn lerp_into(out: &mut [f32], a: &[f32], b: &[f32], alpha: f64) {
+    if alpha == 0.0 {
+        out.copy_from_slice(a);
+    } else if alpha == 1.0 {
+        out.copy_from_slice(b);
+    } else {
+        for ((o, &x), &y) in out.iter_mut().zip(a).zip(b) {
+            *o = ((1.0 - alpha) * f64::from(x) + alpha * f64::from(y)) as f32;
+        }
+    }
 }
 
 /// PointNet spatial transform: per-point layers, max-pool, FC layers, then a 3×3 matrix that
@@ -375,5 +440,41 @@ mod tests {
         assert_eq!(differences.len(), 1);
         assert!(differences[0].starts_with("decoder.hidden_widths"), "{differences:?}");
         assert!(a.differences(&a).is_empty());
+    }
+
+    const SPLIT: LatentSplit = LatentSplit { intrinsic: 3, extrinsic: 2 };
+
+    #[test]
+    fn lerp_is_exact_at_its_ends() {
+        let split = LatentSplit { intrinsic: 2, extrinsic: 1 };
+        let (a, b) = ([1.0f32, -2.0, 0.1], [3.0f32, 2.0, 0.3]);
+        assert_eq!(split.lerp(&a, &b, 0.0), a.to_vec());
+        assert_eq!(split.lerp(&a, &b, 1.0), b.to_vec());
+        assert_eq!(split.lerp(&a, &b, 0.5), vec![2.0, 0.0, 0.2]);
+        assert_eq!(split.lerp(&[0.0, 2.0, 0.0], &[1.0, 0.0, 0.0], 0.25), vec![0.25, 1.5, 0.0]);
+    }
+
+    #[test]
+    fn swap_takes_each_block_from_its_code() {
+        let style = [1.0, 2.0, 3.0, 4.0, 5.0];
+        let pose = [-1.0, -2.0, -3.0, -4.0, -5.0];
+        assert_eq!(SPLIT.swap(&style, &pose), vec![1.0, 2.0, 3.0, -4.0, -5.0]);
+    }
+
+    #[test]
+    fn block_interpolations_move_one_block() {
+        let a = [0.0, 0.0, 0.0, 0.0, 0.0];
+        let b = [1.0, 2.0, 3.0, 4.0, 8.0];
+        assert_eq!(SPLIT.lerp_intrinsic(&a, &b, 0.5), vec![0.5, 1.0, 1.5, 0.0, 0.0]);
+        assert_eq!(SPLIT.lerp_intrinsic(&a, &b, 1.0), SPLIT.swap(&b, &a));
+        assert_eq!(SPLIT.lerp_extrinsic(&a, &b, 0.0), a.to_vec());
+        assert_eq!(SPLIT.lerp_extrinsic(&a, &b, 0.5), vec![0.0, 0.0, 0.0, 2.0, 4.0]);
+        assert_eq!(SPLIT.lerp_extrinsic(&a, &b, 1.0), SPLIT.swap(&a, &b));
+    }
+
+    #[test]
+    #[should_panic(expected = "latent width of 5")]
+    fn codes_of_another_width_are_a_contract_violation() {
+        SPLIT.swap(&[0.0; 5], &[0.0; 4]);
     }
 }

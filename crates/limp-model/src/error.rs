@@ -45,6 +45,34 @@ pub enum ModelError {
         /// Length given.
         found: usize,
     },
+    /// A shape of a batch does not have the model's N vertices.
+    #[error("shape {shape} has {found} vertices, the model expects {expected}")]
+    ShapeSize {
+        /// Index of the shape in the batch.
+        shape: usize,
+        /// The model's N.
+        expected: usize,
+        /// Its vertex count.
+        found: usize,
+    },
+    /// A code of a batch does not have the model's latent width.
+    #[error("code {code} has {found} entries, the model's latent size is {expected}")]
+    CodeSize {
+        /// Index of the code in the batch.
+        code: usize,
+        /// The model's latent width L.
+        expected: usize,
+        /// Its length.
+        found: usize,
+    },
+    /// A vertex of a shape has a coordinate that is NaN or infinite (in f32, the network's type).
+    #[error("shape {shape}: vertex {vertex} has a non-finite coordinate")]
+    NonFiniteVertex {
+        /// Index of the shape in the batch.
+        shape: usize,
+        /// The first such vertex.
+        vertex: usize,
+    },
     /// An input value is NaN or infinite.
     #[error("{what}: value {index} is not finite ({value})")]
     NonFinite {

@@ -10,10 +10,16 @@
 //! # Principal types
 //! - [`ModelConfig`]: every size (N, latent split `z_int | z_ext`, widths, batch norm), from a
 //!   [`Preset`] (`faust`, `coma`, `small` of DESIGN.md §6) or TOML ([`ModelConfig::from_toml_str`]).
-//! - [`ShapeCodec`]: the backend-neutral trait the trainer and the applications use: encode,
-//!   decode, mode, one training step driven by a [`LatentPlan`] and an [`ExternalLoss`]
-//!   callback, save/load checkpoints. See [`codec`] for the design.
-//! - [`DfdxVae`]: its dfdx implementation (CPU by default; the `cuda` feature adds dfdx's CUDA
+//! - [`ShapeCodec`]: the one model trait, which the trainer, the applications and the
+//!   evaluation use: encode, decode, the decoder's VJP, the latent split, mode, one training
+//!   step driven by a [`LatentPlan`] and an [`ExternalLoss`] callback, checkpoint save; shapes
+//!   as f64 positions through its provided methods. [`TrainableCodec`]: the constructors a
+//!   trainer needs (untrained from a [`ModelConfig`], restored from a checkpoint). See [`codec`]
+//!   for the design.
+//! - [`LatentSplit`]: the split `z = (z_int | z_ext)` and the codes derived from codes on it:
+//!   [`lerp`](LatentSplit::lerp), the partial interpolations of one block, and
+//!   [`swap`](LatentSplit::swap) (style of one code, pose of another).
+//! - [`DfdxVae`]: the dfdx implementation (CPU by default; the `cuda` feature adds dfdx's CUDA
 //!   device through [`ModelDevice`]).
 //! - [`bridge`]: decoded positions → f64 buffer → callback → (loss, ∂loss/∂positions) → tape,
 //!   as a custom backward op or a surrogate ([`BridgeMethod`]).
@@ -60,7 +66,9 @@
 //!   dfdx 0.13 visits modules through a static function that cannot see the instance. Widths,
 //!   depths up to that bound, N and the latent split are all run-time values.
 //! - `TensorCollection::To` is `()`: dfdx's device/dtype conversion (`to_device`) of these modules
-//!   is not supported; build the model on its device ([`DfdxVae::with_device`]).
+//!   is not supported; build the model on its device ([`DfdxVae::with_device`]). For the same
+//!   reason [`TrainableCodec`] (which makes its own device) is implemented for `DfdxVae<Cpu>`
+//!   only: a trainer of another device's model would need the device handed in.
 //! - One `unsafe` block (building dfdx's `TensorOptions` for runtime shapes) lives in
 //!   `runtime_shape.rs`; it is sound for dfdx `=0.13.0` only, which the workspace pins.
 //! - The fused kernels, the custom-op bridge and Adam copy tensors through the host (dfdx has no
@@ -93,10 +101,10 @@ mod vae;
 pub use adam::{Adam, AdamConfig};
 pub use codec::{
     BoxError, DecodedCode, DecodedShapes, Encoding, ExternalLoss, ExternalLossValue, LatentPlan,
-    ShapeCodec, StepReport,
+    ShapeCodec, StepReport, TrainableCodec, TrainingOptions,
 };
 pub use config::{LatentSplit, ModelConfig, Preset};
 pub use error::{CheckpointError, ConfigError, ModelError};
 pub use layers::Mode;
 pub use ops::{BridgeMethod, Kernels, ModelDevice};
-pub use vae::{DfdxVae, TrainingOptions};
+pub use vae::DfdxVae;

@@ -1,4 +1,5 @@
-//! `DfdxVae`: the LIMP VAE on dfdx, implementing [`ShapeCodec`].
+//! `DfdxVae`: the LIMP VAE on dfdx, implementing [`ShapeCodec`] (and, on the CPU,
+//! [`TrainableCodec`]).
 //!
 //! This is based on: Kingma & Welling, "Auto-Encoding Variational Bayes" (ICLR 2014) for the
 //! reparameterization and the KL term, and Cosmo et al., "LIMP" (ECCV 2020) for the network.
@@ -16,27 +17,19 @@ use dfdx::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-use serde::{Deserialize, Serialize};
 
-use crate::adam::{Adam, AdamConfig};
+use crate::adam::Adam;
 use crate::checkpoint::{self, CheckpointContents};
-use crate::codec::{DecodedShapes, Encoding, ExternalLoss, LatentPlan, ShapeCodec, StepReport};
+use crate::codec::{
+    DecodedShapes, Encoding, ExternalLoss, LatentPlan, ShapeCodec, StepReport, TrainableCodec,
+    TrainingOptions,
+};
 use crate::config::ModelConfig;
 use crate::error::{CheckpointError, ModelError};
 use crate::layers::{Mode, RunOptions};
 use crate::memory::tensor_from_host;
 use crate::network::{NetworkSpecs, VaeNetwork};
 use crate::ops::{BridgeMethod, ExternalValue, Kernels, Matrix, ModelDevice};
-
-/// How a [`DfdxVae`] is built and trained (none of this changes the network's shapes).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrainingOptions {
-    /// Adam hyperparameters.
-    pub adam: AdamConfig,
-    /// Seed of the ChaCha8 RNG behind the initial weights and the sampling noise (default 0).
-    pub seed: u64,
-}
 
 /// The LIMP VAE on a dfdx device (the CPU by default).
 #[derive(Debug)]
@@ -113,7 +106,7 @@ impl<D: ModelDevice> DfdxVae<D> {
             Self::with_device(device, config, TrainingOptions::default()).map_err(|error| {
                 CheckpointError::Format { path: path.to_path_buf(), reason: error.to_string() }
             })?;
-        model.load_checkpoint_from(path)?;
+        model.load_checkpoint(path)?;
         Ok(model)
     }
 
@@ -140,21 +133,6 @@ impl<D: ModelDevice> DfdxVae<D> {
     /// Optimizer state.
     pub fn adam(&self) -> &Adam {
         &self.adam
-    }
-
-    /// The first weight or running statistic that is NaN or infinite (tensor name, index,
-    /// value), if any: after a diverging update, the model can no longer be trained or saved.
-    pub fn first_non_finite_weight(&self) -> Option<(String, usize, f32)> {
-        checkpoint::collect_tensors(&self.network).into_iter().find_map(|tensor| {
-            let index = tensor.values.iter().position(|v| !v.is_finite())?;
-            Some((tensor.name, index, tensor.values[index]))
-        })
-    }
-
-    /// Sets Adam's step size for the next updates (a learning-rate schedule calls it before
-    /// each step; the moments are kept).
-    pub fn set_learning_rate(&mut self, learning_rate: f64) {
-        self.adam.config.learning_rate = learning_rate;
     }
 
     /// Fused (default) or reference kernels.
@@ -255,17 +233,90 @@ impl<D: ModelDevice> DfdxVae<D> {
         Ok([intrinsic, extrinsic, intrinsic_mask, extrinsic_mask])
     }
 
-    /// Decodes `M × L` codes (row-major, as [`ShapeCodec::decode`]) and pulls a cotangent of
-    /// the decoded points back to the codes: returns the `M × N` decoded points and
-    /// `∂⟨points_bar, decode(codes)⟩/∂codes` (`M × L`, row-major).
-    ///
-    /// This is the decoder's vector-Jacobian product, what an optimization over the latent
-    /// space (shape completion, fitting a code to data) needs. It runs in the current mode, as
-    /// `decode` does: in eval mode the decoder's batch norm (if any) uses its running statistics
-    /// and each code is decoded independently; in train mode batch statistics couple the rows
-    /// (and the running statistics are updated). No parameter gradient is kept and the
-    /// optimizer's state is untouched.
-    pub fn decode_vjp(
+    /// Restores a checkpoint written for the same config into this model (anything else is an
+    /// error and leaves the model unchanged).
+    pub fn load_checkpoint(&mut self, path: &Path) -> Result<(), CheckpointError> {
+        let contents = checkpoint::read_checkpoint(path)?;
+        let differences = contents.config.differences(&self.config);
+        if !differences.is_empty() {
+            return Err(CheckpointError::ConfigMismatch { path: path.to_path_buf(), differences });
+        }
+        // Restore into a copy so that a bad file leaves the model unchanged.
+        let mut network = self.network.clone();
+        checkpoint::restore_tensors(&mut network, &contents.tensors).map_err(
+            |(name, reason)| CheckpointError::Tensor { path: path.to_path_buf(), name, reason },
+        )?;
+        let trainable: std::collections::HashMap<String, usize> =
+            checkpoint::collect_tensors(&network)
+                .into_iter()
+                .map(|tensor| (tensor.name, tensor.values.len()))
+                .collect();
+        for (name, moments) in &contents.adam.moments {
+            if trainable.get(name) != Some(&moments.first.len()) {
+                return Err(CheckpointError::Tensor {
+                    path: path.to_path_buf(),
+                    name: format!("adam_first.{name}"),
+                    reason: "does not match a model tensor".into(),
+                });
+            }
+        }
+        self.network = network;
+        self.adam = contents.adam;
+        self.step = contents.step;
+        self.mode = contents.mode;
+        self.rng = contents.rng;
+        self.gradients = None;
+        Ok(())
+    }
+}
+
+impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
+    fn config(&self) -> &ModelConfig {
+        &self.config
+    }
+
+    fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    fn set_mode(&mut self, mode: Mode) {
+        self.mode = mode;
+    }
+
+    fn encode(&mut self, positions: &[[f32; 3]]) -> Result<Encoding, ModelError> {
+        let batch = self.batch_of(positions)?;
+        let input = self.input_tensor(positions);
+        let run = self.run_options();
+        let (mean, log_variance) = self.network.encode(input, batch, &self.specs, &run);
+        Ok(Encoding {
+            mean: mean.as_vec(),
+            log_variance: log_variance.as_vec(),
+            batch,
+            latent: self.specs.latent,
+        })
+    }
+
+    fn decode(&mut self, codes: &[f32]) -> Result<Vec<[f32; 3]>, ModelError> {
+        let latent = self.specs.latent;
+        if codes.is_empty() || !codes.len().is_multiple_of(latent) {
+            return Err(ModelError::WrongLength {
+                what: "codes (a whole number of latent vectors)",
+                expected: latent * (codes.len() / latent).max(1),
+                found: codes.len(),
+            });
+        }
+        check_finite("codes", codes.iter().map(|&value| f64::from(value)))?;
+        let rows = codes.len() / latent;
+        if self.mode == Mode::Train && self.config.decoder.batch_norm && rows < 2 {
+            return Err(ModelError::BatchTooSmall { batch: rows });
+        }
+        let run = self.run_options();
+        let codes = tensor_from_host(&self.device, codes, (rows, latent));
+        let decoded = self.network.decode(codes, &self.specs, &run).as_vec();
+        Ok(decoded.chunks_exact(3).map(|point| [point[0], point[1], point[2]]).collect())
+    }
+
+    fn decode_vjp(
         &mut self,
         codes: &[f32],
         points_bar: &[[f32; 3]],
@@ -317,89 +368,12 @@ impl<D: ModelDevice> DfdxVae<D> {
         Ok((points, gradients.get(&codes).as_vec()))
     }
 
-    fn load_checkpoint_from(&mut self, path: &Path) -> Result<(), CheckpointError> {
-        let contents = checkpoint::read_checkpoint(path)?;
-        let differences = contents.config.differences(&self.config);
-        if !differences.is_empty() {
-            return Err(CheckpointError::ConfigMismatch { path: path.to_path_buf(), differences });
-        }
-        // Restore into a copy so that a bad file leaves the model unchanged.
-        let mut network = self.network.clone();
-        checkpoint::restore_tensors(&mut network, &contents.tensors).map_err(
-            |(name, reason)| CheckpointError::Tensor { path: path.to_path_buf(), name, reason },
-        )?;
-        let trainable: std::collections::HashMap<String, usize> =
-            checkpoint::collect_tensors(&network)
-                .into_iter()
-                .map(|tensor| (tensor.name, tensor.values.len()))
-                .collect();
-        for (name, moments) in &contents.adam.moments {
-            if trainable.get(name) != Some(&moments.first.len()) {
-                return Err(CheckpointError::Tensor {
-                    path: path.to_path_buf(),
-                    name: format!("adam_first.{name}"),
-                    reason: "does not match a model tensor".into(),
-                });
-            }
-        }
-        self.network = network;
-        self.adam = contents.adam;
-        self.step = contents.step;
-        self.mode = contents.mode;
-        self.rng = contents.rng;
-        self.gradients = None;
-        Ok(())
-    }
-}
-
-impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
-    fn config(&self) -> &ModelConfig {
-        &self.config
-    }
-
-    fn mode(&self) -> Mode {
-        self.mode
-    }
-
-    fn set_mode(&mut self, mode: Mode) {
-        self.mode = mode;
-    }
-
     fn step(&self) -> u64 {
         self.step
     }
 
-    fn encode(&mut self, positions: &[[f32; 3]]) -> Result<Encoding, ModelError> {
-        let batch = self.batch_of(positions)?;
-        let input = self.input_tensor(positions);
-        let run = self.run_options();
-        let (mean, log_variance) = self.network.encode(input, batch, &self.specs, &run);
-        Ok(Encoding {
-            mean: mean.as_vec(),
-            log_variance: log_variance.as_vec(),
-            batch,
-            latent: self.specs.latent,
-        })
-    }
-
-    fn decode(&mut self, codes: &[f32]) -> Result<Vec<[f32; 3]>, ModelError> {
-        let latent = self.specs.latent;
-        if codes.is_empty() || !codes.len().is_multiple_of(latent) {
-            return Err(ModelError::WrongLength {
-                what: "codes (a whole number of latent vectors)",
-                expected: latent * (codes.len() / latent).max(1),
-                found: codes.len(),
-            });
-        }
-        check_finite("codes", codes.iter().map(|&value| f64::from(value)))?;
-        let rows = codes.len() / latent;
-        if self.mode == Mode::Train && self.config.decoder.batch_norm && rows < 2 {
-            return Err(ModelError::BatchTooSmall { batch: rows });
-        }
-        let run = self.run_options();
-        let codes = tensor_from_host(&self.device, codes, (rows, latent));
-        let decoded = self.network.decode(codes, &self.specs, &run).as_vec();
-        Ok(decoded.chunks_exact(3).map(|point| [point[0], point[1], point[2]]).collect())
+    fn set_learning_rate(&mut self, learning_rate: f64) {
+        self.adam.config.learning_rate = learning_rate;
     }
 
     fn train_step(
@@ -494,6 +468,13 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
         })
     }
 
+    fn first_non_finite_weight(&self) -> Option<(String, usize, f32)> {
+        checkpoint::collect_tensors(&self.network).into_iter().find_map(|tensor| {
+            let index = tensor.values.iter().position(|v| !v.is_finite())?;
+            Some((tensor.name, index, tensor.values[index]))
+        })
+    }
+
     fn save_checkpoint(&self, path: &Path) -> Result<(), CheckpointError> {
         let contents = CheckpointContents {
             config: self.config.clone(),
@@ -505,8 +486,14 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
         };
         checkpoint::write_checkpoint(path, &contents)
     }
+}
 
-    fn load_checkpoint(&mut self, path: &Path) -> Result<(), CheckpointError> {
-        self.load_checkpoint_from(path)
+impl TrainableCodec for DfdxVae<Cpu> {
+    fn build(config: ModelConfig, options: TrainingOptions) -> Result<Self, ModelError> {
+        Self::new(config, options)
+    }
+
+    fn from_checkpoint(path: &Path) -> Result<Self, CheckpointError> {
+        Self::from_checkpoint(path)
     }
 }

@@ -1,4 +1,4 @@
-//! A trained run opened for use: encode shapes, decode codes.
+//! A trained run opened for use: its model (a [`ShapeCodec`]) with the faces of its decodings.
 //!
 //! A run directory written by [`Trainer`](crate::Trainer) holds `checkpoint.safetensors` (the
 //! weights and the model config), `train.toml`, `template.ply` (the first training shape: its
@@ -6,11 +6,18 @@
 //! directory it was trained on). [`TrainedModel::open`] reads them and puts the model in eval
 //! mode: batch norm uses its running statistics, so a shape's code does not depend on the other
 //! shapes encoded with it.
+//!
+//! A [`TrainedModel`] is itself a [`ShapeCodec`] (every method goes to its model), so it goes
+//! wherever the applications and the evaluation take one; what it adds is the run: its faces,
+//! training config, directory and dataset.
 
 use crate::config::TrainConfig;
 use crate::trainer::{RunPaths, TrainError, write_atomic};
 use limp_data::{Dataset, LoadOptions};
-use limp_model::{DfdxVae, LatentSplit, Mode, ShapeCodec};
+use limp_model::{
+    CheckpointError, DfdxVae, Encoding, ExternalLoss, LatentPlan, LatentSplit, Mode, ModelConfig,
+    ModelError, ShapeCodec, StepReport, TrainableCodec,
+};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -70,10 +77,11 @@ pub(crate) fn record_fingerprint(run_dir: &Path, fingerprint: &str) -> Result<()
     DatasetRecord { fingerprint: Some(fingerprint.to_owned()), ..record }.write(run_dir)
 }
 
-/// A trained model with the faces of its decodings, in eval mode.
+/// A trained model with the faces of its decodings, in eval mode; `M` is its codec (the dfdx
+/// VAE by default).
 #[derive(Debug)]
-pub struct TrainedModel {
-    model: DfdxVae,
+pub struct TrainedModel<M = DfdxVae> {
+    model: M,
     faces: Vec<[u32; 3]>,
     config: TrainConfig,
     run_dir: PathBuf,
@@ -83,11 +91,21 @@ pub struct TrainedModel {
 impl TrainedModel {
     /// Opens the run in `run_dir`. `dataset` overrides the run's `dataset.json`; the faces come
     /// from the run's `template.ply`, or from the dataset's first mesh for runs without one.
+    ///
+    /// This is [`open_codec`](Self::open_codec) for the dfdx VAE (a default type parameter
+    /// does not drive type inference, so the generic constructor has a name of its own).
     pub fn open(run_dir: &Path, dataset: Option<&Path>) -> Result<Self, TrainError> {
+        Self::open_codec(run_dir, dataset)
+    }
+}
+
+impl<M: TrainableCodec> TrainedModel<M> {
+    /// [`open`](TrainedModel::open) for a run of any codec `M`.
+    pub fn open_codec(run_dir: &Path, dataset: Option<&Path>) -> Result<Self, TrainError> {
         let paths = RunPaths { dir: run_dir.to_path_buf() };
         let config = TrainConfig::read(&paths.config())
             .map_err(|source| TrainError::RunConfig { source })?;
-        let mut model = DfdxVae::from_checkpoint(&paths.checkpoint())
+        let mut model = M::from_checkpoint(&paths.checkpoint())
             .map_err(|source| TrainError::Checkpoint { path: paths.checkpoint(), source })?;
         model.set_mode(Mode::Eval);
         let dataset_dir = match dataset {
@@ -112,7 +130,7 @@ impl TrainedModel {
                 run_dir.display()
             )));
         };
-        let n = model.config().num_points;
+        let n = model.num_points();
         if let Some(f) = faces.iter().position(|f| f.iter().any(|&v| v as usize >= n)) {
             return Err(data_error(format!(
                 "{}: face {f} indexes a vertex ≥ {n}, the model's point count",
@@ -121,25 +139,12 @@ impl TrainedModel {
         }
         Ok(Self { model, faces, config, run_dir: run_dir.to_path_buf(), dataset_dir })
     }
+}
 
+impl<M> TrainedModel<M> {
     /// Faces of every decoding.
     pub fn faces(&self) -> &[[u32; 3]] {
         &self.faces
-    }
-
-    /// Vertices per shape.
-    pub fn num_vertices(&self) -> usize {
-        self.model.config().num_points
-    }
-
-    /// The latent split `(z_int | z_ext)`.
-    pub fn latent_split(&self) -> LatentSplit {
-        self.model.config().latent
-    }
-
-    /// Latent width L.
-    pub fn latent_size(&self) -> usize {
-        self.latent_split().total()
     }
 
     /// The run directory.
@@ -147,65 +152,89 @@ impl TrainedModel {
         &self.run_dir
     }
 
-    /// The dataset the run was trained on (or the override given to [`open`](Self::open)).
+    /// The dataset the run was trained on (or the override given to [`open`](TrainedModel::open)).
     pub fn dataset_dir(&self) -> Option<&Path> {
         self.dataset_dir.as_deref()
     }
 
-    /// The run's training config.
-    pub fn config(&self) -> &TrainConfig {
+    /// The run's training config (its model's sizes are [`ShapeCodec::config`]).
+    pub fn train_config(&self) -> &TrainConfig {
         &self.config
     }
 
+    /// The model.
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
     /// The model (eval mode unless the caller changes it).
-    pub fn model_mut(&mut self) -> &mut DfdxVae {
+    pub fn model_mut(&mut self) -> &mut M {
         &mut self.model
     }
+}
 
-    /// μ of each shape: one code of [`latent_size`](Self::latent_size) per shape.
-    pub fn encode(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, TrainError> {
-        let n = self.num_vertices();
-        let mut points = Vec::with_capacity(shapes.len() * n);
-        for (index, shape) in shapes.iter().enumerate() {
-            if shape.len() != n {
-                return Err(TrainError::Data {
-                    message: format!(
-                        "shape {index} has {} vertices, the model expects {n}",
-                        shape.len()
-                    ),
-                });
-            }
-            if let Some(v) = shape.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
-                return Err(TrainError::Data {
-                    message: format!("shape {index}: vertex {v} has a non-finite coordinate"),
-                });
-            }
-            points.extend(shape.iter().map(|p| p.map(|c| c as f32)));
-        }
-        if shapes.is_empty() {
-            return Ok(Vec::new());
-        }
-        let encoding = self.model.encode(&points).map_err(|source| TrainError::Model { source })?;
-        Ok(encoding.mean.chunks(encoding.latent).map(<[f32]>::to_vec).collect())
+/// Every method goes to the model, the provided ones included (so a codec that provides its
+/// own keeps them).
+impl<M: ShapeCodec> ShapeCodec for TrainedModel<M> {
+    fn config(&self) -> &ModelConfig {
+        self.model.config()
     }
-
-    /// Decodes codes into shapes of [`num_vertices`](Self::num_vertices) vertices each.
-    pub fn decode(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, TrainError> {
-        let latent = self.latent_size();
-        if let Some(bad) = codes.iter().position(|c| c.len() != latent) {
-            return Err(TrainError::Data {
-                message: format!(
-                    "code {bad} has {} entries, the model's latent size is {latent}",
-                    codes[bad].len()
-                ),
-            });
-        }
-        if codes.is_empty() {
-            return Ok(Vec::new());
-        }
-        let flat: Vec<f32> = codes.concat();
-        let points = self.model.decode(&flat).map_err(|source| TrainError::Model { source })?;
-        let n = self.num_vertices();
-        Ok(points.chunks(n).map(|s| s.iter().map(|p| p.map(f64::from)).collect()).collect())
+    fn latent_split(&self) -> LatentSplit {
+        self.model.latent_split()
+    }
+    fn num_points(&self) -> usize {
+        self.model.num_points()
+    }
+    fn mode(&self) -> Mode {
+        self.model.mode()
+    }
+    fn set_mode(&mut self, mode: Mode) {
+        self.model.set_mode(mode);
+    }
+    fn encode(&mut self, positions: &[[f32; 3]]) -> Result<Encoding, ModelError> {
+        self.model.encode(positions)
+    }
+    fn decode(&mut self, codes: &[f32]) -> Result<Vec<[f32; 3]>, ModelError> {
+        self.model.decode(codes)
+    }
+    fn decode_vjp(
+        &mut self,
+        codes: &[f32],
+        points_bar: &[[f32; 3]],
+    ) -> Result<(Vec<[f32; 3]>, Vec<f32>), ModelError> {
+        self.model.decode_vjp(codes, points_bar)
+    }
+    fn step(&self) -> u64 {
+        self.model.step()
+    }
+    fn set_learning_rate(&mut self, learning_rate: f64) {
+        self.model.set_learning_rate(learning_rate);
+    }
+    fn train_step(
+        &mut self,
+        positions: &[[f32; 3]],
+        plan: &LatentPlan,
+        loss: &mut dyn ExternalLoss,
+    ) -> Result<StepReport, ModelError> {
+        self.model.train_step(positions, plan, loss)
+    }
+    fn first_non_finite_weight(&self) -> Option<(String, usize, f32)> {
+        self.model.first_non_finite_weight()
+    }
+    fn save_checkpoint(&self, path: &Path) -> Result<(), CheckpointError> {
+        self.model.save_checkpoint(path)
+    }
+    fn encode_shapes(&mut self, shapes: &[&[[f64; 3]]]) -> Result<Vec<Vec<f32>>, ModelError> {
+        self.model.encode_shapes(shapes)
+    }
+    fn decode_codes(&mut self, codes: &[Vec<f32>]) -> Result<Vec<Vec<[f64; 3]>>, ModelError> {
+        self.model.decode_codes(codes)
+    }
+    fn decode_code_vjp(
+        &mut self,
+        code: &[f32],
+        points_bar: &[[f64; 3]],
+    ) -> Result<(Vec<[f64; 3]>, Vec<f64>), ModelError> {
+        self.model.decode_code_vjp(code, points_bar)
     }
 }

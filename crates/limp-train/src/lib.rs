@@ -4,10 +4,13 @@
 //!   many steps), with the authors' released FAUST schedule as a preset.
 //! - [`config`], [`trainer`], [`data`]: the run's TOML config, the training loop (batches,
 //!   losses, checkpoints, resume) and the loading of a dataset split with its targets into a
-//!   [`TrainingSet`] (checked and fingerprinted before training).
+//!   [`TrainingSet`] (checked and fingerprinted before training). The loop trains any
+//!   [`TrainableCodec`](limp_model::TrainableCodec): [`Trainer<M>`](Trainer), the dfdx VAE
+//!   by default (the tests also train a linear codec without dfdx through it).
 //! - [`run_dir`]: the files of a run directory, the `metrics.jsonl` records ([`StepLog`]).
 //! - [`TrainError`]: why training stopped; each variant keeps its cause as its `source()`.
-//! - [`inference`]: a finished run opened for use ([`TrainedModel`]: encode, decode).
+//! - [`inference`]: a finished run opened for use ([`TrainedModel<M>`](TrainedModel): its
+//!   model, itself a [`ShapeCodec`](limp_model::ShapeCodec), with the faces of its decodings).
 //!
 //! ```
 //! use limp_train::schedule::Schedule;
@@ -18,7 +21,9 @@
 //! ```
 //!
 //! # Current state / limitations
-//! Training runs on the CPU device of `limp-model` (its `cuda` feature compiles but is untested).
+//! Training runs on the CPU device of `limp-model` (its `cuda` feature compiles but is untested;
+//! `DfdxVae` builds itself, as a [`TrainableCodec`](limp_model::TrainableCodec), only on the
+//! CPU).
 //! The evaluation metrics and the applications live in their own crates on top of this one.
 #![deny(missing_docs)]
 

@@ -29,7 +29,7 @@ use limp_losses::{
 };
 use limp_model::{
     AdamConfig, BoxError, DecodedCode, DecodedShapes, DfdxVae, ExternalLossValue, LatentPlan, Mode,
-    ShapeCodec, TrainingOptions,
+    TrainableCodec, TrainingOptions,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -110,14 +110,14 @@ struct StepBatch {
     requests: Vec<Request>,
 }
 
-/// Trains a LIMP model.
+/// Trains a LIMP model: any [`TrainableCodec`] `M`, the dfdx VAE by default.
 #[derive(Debug)]
-pub struct Trainer {
+pub struct Trainer<M = DfdxVae> {
     config: TrainConfig,
     schedule: Schedule,
     data: TrainingSet,
     paths: RunPaths,
-    model: DfdxVae,
+    model: M,
     evaluator: LossEvaluator,
     has_isometric_pairs: bool,
     has_non_isometric_pairs: bool,
@@ -165,13 +165,29 @@ impl Trainer {
         Self::start(config, data, dir, if resume { Start::Resume } else { Start::New })
     }
 
-    /// Prepares a run in `dir` as `start` says.
+    /// Prepares a run of the dfdx VAE in `dir` as `start` says: [`start_codec`](Self::start_codec)
+    /// for [`DfdxVae`] (a default type parameter does not drive type inference, so the generic
+    /// constructor has a name of its own, as `HashMap::with_hasher` has).
+    pub fn start(
+        config: TrainConfig,
+        data: TrainingSet,
+        dir: &Path,
+        start: Start,
+    ) -> Result<Self, TrainError> {
+        Self::start_codec(config, data, dir, start)
+    }
+}
+
+impl<M: TrainableCodec> Trainer<M> {
+    /// Prepares a run of the codec `M` in `dir` as `start` says: a new model built from the
+    /// config ([`TrainableCodec::build`]), or the run's own restored from its checkpoint
+    /// ([`TrainableCodec::from_checkpoint`]).
     ///
     /// Every check that can fail happens here, before any training step: the data, the config
     /// against the data, and on resume the config against the run's own and the data's
     /// fingerprint against the one the run recorded ([`TrainingSet::fingerprint`]; a run
     /// that recorded none, written before fingerprints, records it now).
-    pub fn start(
+    pub fn start_codec(
         mut config: TrainConfig,
         data: TrainingSet,
         dir: &Path,
@@ -206,7 +222,7 @@ impl Trainer {
                     found: fingerprint,
                 });
             }
-            let model = DfdxVae::from_checkpoint(&paths.checkpoint())
+            let model = M::from_checkpoint(&paths.checkpoint())
                 .map_err(|source| TrainError::Checkpoint { path: paths.checkpoint(), source })?;
             if model.config() != &model_config {
                 return Err(TrainError::Config {
@@ -234,7 +250,7 @@ impl Trainer {
                 seed: config.seed,
             };
             let model =
-                DfdxVae::new(model_config, options).map_err(|e| TrainError::Model { source: e })?;
+                M::build(model_config, options).map_err(|e| TrainError::Model { source: e })?;
             write_atomic(&paths.config(), config.to_toml().as_bytes())?;
             model
         };
@@ -315,7 +331,7 @@ impl Trainer {
     }
 
     /// The model being trained.
-    pub fn model(&self) -> &DfdxVae {
+    pub fn model(&self) -> &M {
         &self.model
     }
 

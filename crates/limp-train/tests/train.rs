@@ -1,7 +1,9 @@
 //! End-to-end training on a tiny synthetic family: every phase runs, the loss decreases, and a
-//! checkpoint + resume reproduces an uninterrupted run bit for bit.
+//! checkpoint + resume reproduces an uninterrupted run bit for bit; a second codec, linear and
+//! without dfdx ([`linear_codec`]), trains through the same loop.
 
 use heat_geodesics::{HeatOptions, Sources};
+use limp_model::ShapeCodec;
 use limp_train::schedule::{Phase, PhaseWeights, Schedule, TermWeights};
 use limp_train::{
     ErrorFormName, LengthUnit, Silent, Start, TrainConfig, TrainError, TrainOutcome, Trainer,
@@ -83,6 +85,8 @@ fn tiny_config() -> TrainConfig {
     config.validate(std::path::Path::new("test")).unwrap();
     config
 }
+
+mod linear_codec;
 
 fn run_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("limp-train-{}-{name}", std::process::id()));
@@ -383,23 +387,23 @@ fn trains_on_a_procedural_dataset_directory() {
     assert_eq!(model.faces(), dataset.meshes[0].faces.as_slice());
     assert_eq!(model.dataset_dir(), Some(std::path::absolute(&data_dir).unwrap().as_path()));
     let (a, b) = (&dataset.meshes[0].positions, &dataset.meshes[4].positions);
-    let together = model.encode(&[a, b]).unwrap();
-    let alone = model.encode(&[b]).unwrap();
+    let together = model.encode_shapes(&[a, b]).unwrap();
+    let alone = model.encode_shapes(&[b]).unwrap();
     assert_eq!(together[1], alone[0], "eval-mode codes do not depend on the batch");
     assert_ne!(together[0], together[1]);
-    let decoded = model.decode(&together).unwrap();
+    let decoded = model.decode_codes(&together).unwrap();
     assert_eq!(decoded.len(), 2);
     assert_eq!(decoded[0].len(), a.len());
     let mut reference =
         limp_model::DfdxVae::from_checkpoint(&trainer.paths().checkpoint()).unwrap();
-    limp_model::ShapeCodec::set_mode(&mut reference, limp_model::Mode::Eval);
-    let direct = limp_model::ShapeCodec::decode(&mut reference, &together[1]).unwrap();
+    reference.set_mode(limp_model::Mode::Eval);
+    let direct = reference.decode(&together[1]).unwrap();
     for (p, q) in decoded[1].iter().zip(&direct) {
         assert_eq!(p.map(|c| c as f32), *q);
     }
-    let e = model.encode(&[&a[1..]]).unwrap_err().to_string();
+    let e = model.encode_shapes(&[&a[1..]]).unwrap_err().to_string();
     assert!(e.contains(&format!("{} vertices", a.len() - 1)), "{e}");
-    let e = model.decode(&[vec![0.0; 3]]).unwrap_err().to_string();
+    let e = model.decode_codes(&[vec![0.0; 3]]).unwrap_err().to_string();
     assert!(e.contains("latent size"), "{e}");
     // Without its template and dataset record a run cannot mesh its decodings.
     std::fs::remove_file(trainer.paths().template()).unwrap();
@@ -412,3 +416,70 @@ fn trains_on_a_procedural_dataset_directory() {
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&data_dir);
 }
+
+/// The loop of the dfdx VAE trains another codec as it is: a linear one in plain Rust
+/// ([`linear_codec`]), from a new run to its resume, and the finished run opens for use.
+#[test]
+fn a_second_codec_trains_through_the_same_loop() {
+    use limp_train::TrainedModel;
+    use linear_codec::LinearCodec;
+
+    let data = tiny_family();
+    let mut config = tiny_config();
+    let weights = PhaseWeights {
+        kl: 1e-4,
+        terms: TermWeights { reconstruction: 1.0, reconstruction_points: 1.0, ..TermWeights::ZERO },
+    };
+    let phases = vec![Phase { name: "reconstruction".into(), steps: 40, weights }];
+    config.schedule.custom = Some(Schedule { phases, interp_scale: 1.0, disent_scale: 1.0 });
+    config.optimizer.learning_rate = LINEAR_CODEC_LEARNING_RATE;
+    let never = AtomicBool::new(false);
+
+    // === Uninterrupted: the loss falls.
+    let full_dir = run_dir("linear-full");
+    let mut full =
+        Trainer::<LinearCodec>::start_codec(config.clone(), data.clone(), &full_dir, Start::New)
+            .unwrap();
+    assert_eq!(full.run(None, &never, &mut Silent).unwrap(), TrainOutcome::Finished { steps: 40 });
+    let logs = trainer::read_metrics(&full.paths().metrics()).unwrap();
+    let totals: Vec<f64> = logs.iter().map(|l| l.total).collect();
+    assert!(logs.iter().all(|l| l.problem.is_none()), "{logs:?}");
+    let last = totals[35..].iter().sum::<f64>() / 5.0;
+    eprintln!("linear codec: total loss {:.4} at step 1, {last:.4} over steps 36-40", totals[0]);
+    assert!(last < 0.5 * totals[0], "{totals:?}");
+
+    // === Stopped and resumed from its own checkpoint: the same steps, bit for bit.
+    let split_dir = run_dir("linear-split");
+    let mut first =
+        Trainer::<LinearCodec>::start_codec(config.clone(), data.clone(), &split_dir, Start::New)
+            .unwrap();
+    first.run(Some(25), &never, &mut Silent).unwrap();
+    drop(first);
+    let mut rest = Trainer::<LinearCodec>::start_codec(
+        config.clone(),
+        data.clone(),
+        &split_dir,
+        Start::Resume,
+    )
+    .unwrap();
+    assert_eq!(rest.model().step(), 25);
+    rest.run(None, &never, &mut Silent).unwrap();
+    let resumed = trainer::read_metrics(&rest.paths().metrics()).unwrap();
+    let bits =
+        |logs: &[limp_train::StepLog]| logs.iter().map(|l| l.total.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&resumed), bits(&logs));
+    assert_eq!(rest.model(), full.model());
+
+    // === The finished run opens for use, as a codec with the faces of its decodings.
+    let mut model = TrainedModel::<LinearCodec>::open_codec(&full_dir, None).unwrap();
+    assert_eq!(model.faces(), data.faces.as_slice());
+    assert_eq!(model.mode(), limp_model::Mode::Eval);
+    let codes = model.encode_shapes(&[&data.shapes[0].positions]).unwrap();
+    let decoded = model.decode_codes(&codes).unwrap();
+    assert_eq!(decoded[0].len(), data.num_vertices());
+    let _ = std::fs::remove_dir_all(&full_dir);
+    let _ = std::fs::remove_dir_all(&split_dir);
+}
+
+/// The linear codec's step size (plain gradient descent on the decoder).
+const LINEAR_CODEC_LEARNING_RATE: f64 = 1.0;

@@ -76,7 +76,7 @@ pub fn preview_options(model: &TrainedModel, args: &RunArgs, columns: usize) -> 
     PreviewOptions {
         size: args.panel_size,
         columns,
-        up_axis: args.up_axis.unwrap_or(model.config().resolved_up_axis(None)),
+        up_axis: args.up_axis.unwrap_or(model.train_config().resolved_up_axis(None)),
     }
 }
 

@@ -9,6 +9,7 @@ use limp_apps::codes::{LatentCodes, NamedCode};
 use limp_apps::complete::{CompletionOptions, complete};
 use limp_apps::nearest::NearestNeighbors;
 use limp_apps::output::{Panel, preview_meshes, save_png, viewing_motion, write_shape};
+use limp_model::ShapeCodec;
 use limp_render::distortion_colors;
 
 use super::apps_common::{RunArgs, dataset_codes, open, preview_options, template, written};
@@ -57,14 +58,14 @@ pub fn run(args: Args) -> Result<()> {
         prior_weight: args.prior_weight,
         ..CompletionOptions::default()
     };
-    let mut completion = complete(&mut model, &partial.positions, &training, &options)?;
+    let faces = model.faces().to_vec();
+    let mut completion = complete(&mut model, &faces, &partial.positions, &training, &options)?;
     // The completion comes out in the decoder's own frame; both it and the moved part are
     // written in the frame of the run's template (one rigid motion for both).
     let to_template = viewing_motion(&completion.positions, &template(&args.run)?);
     completion.positions = to_template.apply_all(&completion.positions);
     completion.partial_aligned = to_template.apply_all(&completion.partial_aligned);
     let out = &args.run.out;
-    let faces = model.faces().to_vec();
 
     // === The completion coloured by each vertex's distance to the nearest (moved) part point:
     // white where the part lies, red where the model had to invent the shape.

@@ -4,9 +4,9 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use limp_apps::LatentModel;
 use limp_apps::codes::LatentCodes;
 use limp_apps::output::{Panel, aligned_for_viewing, preview, save_png, write_shape};
+use limp_model::ShapeCodec;
 
 use super::apps_common::{RunArgs, open, preview_options, template, written};
 
@@ -34,7 +34,8 @@ pub fn run(args: Args) -> Result<()> {
     // Decodings come out in the decoder's own frame; each is written rigidly aligned to the
     // run's template (its first training shape).
     let reference = template(&args.run)?;
-    let decoded: Vec<Vec<[f64; 3]>> = LatentModel::decode(&mut model, &codes.vectors())?
+    let decoded: Vec<Vec<[f64; 3]>> = model
+        .decode_codes(&codes.vectors())?
         .iter()
         .map(|x| aligned_for_viewing(x, &reference))
         .collect();

@@ -2,10 +2,10 @@
 //! preview of inputs above reconstructions.
 
 use anyhow::Result;
-use limp_apps::LatentModel;
 use limp_apps::codes::{LatentCodes, NamedCode};
 use limp_apps::output::{Panel, aligned_for_viewing, preview, save_png, write_shape};
 use limp_data::align::{Reflections, aligned_mean_distance};
+use limp_model::ShapeCodec;
 
 use super::apps_common::{RunArgs, open, preview_options, shape, written};
 
@@ -24,10 +24,11 @@ pub fn run(args: Args) -> Result<()> {
     let mut model = open(&args.run)?;
     let shapes = args.shapes.iter().map(|s| shape(&model, s)).collect::<Result<Vec<_>>>()?;
     let positions: Vec<&[[f64; 3]]> = shapes.iter().map(|s| s.positions.as_slice()).collect();
-    let codes = LatentModel::encode(&mut model, &positions)?;
+    let codes = model.encode_shapes(&positions)?;
     // Decodings come out in the decoder's own frame; they are shown and written rigidly
     // aligned to their inputs.
-    let reconstructions: Vec<Vec<[f64; 3]>> = LatentModel::decode(&mut model, &codes)?
+    let reconstructions: Vec<Vec<[f64; 3]>> = model
+        .decode_codes(&codes)?
         .iter()
         .zip(&shapes)
         .map(|(x, s)| aligned_for_viewing(x, &s.positions))
@@ -47,7 +48,7 @@ pub fn run(args: Args) -> Result<()> {
     println!(
         "wrote {} codes of {} to {}/codes.json and codes.npy",
         codes.len(),
-        model.latent_size(),
+        model.latent_split().total(),
         out.display()
     );
     let mut panels = Vec::new();

@@ -114,7 +114,7 @@ pub fn run(args: Args) -> Result<()> {
             view: limp_render::View {
                 yaw_degrees: args.yaw,
                 pitch_degrees: args.pitch,
-                up_axis: args.up_axis.unwrap_or(model.config().resolved_up_axis(None)),
+                up_axis: args.up_axis.unwrap_or(model.train_config().resolved_up_axis(None)),
             },
             ..FigureOptions::default()
         };

@@ -38,7 +38,8 @@ pub fn run(args: Args) -> Result<()> {
     let (a, b) = (shape(&model, &args.a)?, shape(&model, &args.b)?);
     let options =
         InterpolationOptions { steps: args.steps, measure_distortion: !args.no_distortion };
-    let interpolation = interpolate(&mut model, &a.positions, &b.positions, &options)?;
+    let faces = model.faces().to_vec();
+    let interpolation = interpolate(&mut model, &faces, &a.positions, &b.positions, &options)?;
     let out = &args.run.out;
     println!(
         "interpolation {} → {}: distortion_i = mean_j |D_ij − T_ij| / mean(T), D = heat geodesics of the decoding, T = (1−α) D_g(A) + α D_g(B)",
@@ -49,7 +50,7 @@ pub fn run(args: Args) -> Result<()> {
         let colors =
             step.vertex_distortion.as_ref().map(|d| distortion_colors(d, args.max_distortion));
         let path = written(out, &format!("step{k:02}_alpha{:.3}.ply", step.alpha));
-        write_shape(&path, &step.aligned, model.faces(), colors.as_deref())?;
+        write_shape(&path, &step.aligned, &faces, colors.as_deref())?;
         let caption = match step.mean_distortion {
             Some(d) => format!("a={:.2} d={d:.4}", step.alpha),
             None => format!("a={:.2}", step.alpha),
@@ -67,7 +68,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let opts = preview_options(&model, &args.run, panels.len());
     let title = format!("{} -> {} (red = distortion >= {})", a.name, b.name, args.max_distortion);
-    let image = preview(&panels, model.faces(), &title, &opts)?;
+    let image = preview(&panels, &faces, &title, &opts)?;
     let path = written(out, "interpolate.png");
     save_png(&image, &path)?;
     println!("wrote {}", path.display());

@@ -2,10 +2,10 @@
 //! their per-dimension mean and standard deviation; the LIMP supplementary used sigma = 3).
 
 use anyhow::Result;
-use limp_apps::LatentModel;
 use limp_apps::codes::{LatentCodes, NamedCode};
 use limp_apps::output::{Panel, aligned_for_viewing, preview, save_png, write_shape};
 use limp_apps::sample::{CodeStatistics, sample_codes};
+use limp_model::ShapeCodec;
 
 use super::apps_common::{RunArgs, dataset_codes, open, preview_options, template, written};
 use super::checks;
@@ -36,10 +36,8 @@ pub fn run(args: Args) -> Result<()> {
     let codes = sample_codes(&statistics, args.count, args.sigma, args.seed)?;
     // Written rigidly aligned to the run's template (the decoder's frame is arbitrary).
     let reference = template(&args.run)?;
-    let decoded: Vec<Vec<[f64; 3]>> = LatentModel::decode(&mut model, &codes)?
-        .iter()
-        .map(|x| aligned_for_viewing(x, &reference))
-        .collect();
+    let decoded: Vec<Vec<[f64; 3]>> =
+        model.decode_codes(&codes)?.iter().map(|x| aligned_for_viewing(x, &reference)).collect();
     let out = &args.run.out;
     let file = LatentCodes {
         latent: model.latent_split(),

@@ -3,9 +3,9 @@
 //! decodings between four shapes (Fig. 1).
 
 use anyhow::Result;
-use limp_apps::LatentModel;
 use limp_apps::output::{Panel, aligned_for_viewing, preview, save_png, write_shape};
 use limp_apps::transfer::{bilinear_grid, transfer};
+use limp_model::ShapeCodec;
 
 use super::apps_common::{RunArgs, open, preview_options, shape, written};
 use super::checks;
@@ -80,7 +80,7 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(corners) = &args.grid {
         let shapes = corners.iter().map(|s| shape(&model, s)).collect::<Result<Vec<_>>>()?;
         let positions: Vec<&[[f64; 3]]> = shapes.iter().map(|s| s.positions.as_slice()).collect();
-        let codes = LatentModel::encode(&mut model, &positions)?;
+        let codes = model.encode_shapes(&positions)?;
         let decoded: Vec<Vec<[f64; 3]>> = bilinear_grid(
             &mut model,
             [&codes[0], &codes[1], &codes[2], &codes[3]],
