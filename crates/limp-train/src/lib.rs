@@ -27,6 +27,7 @@
 //! The evaluation metrics and the applications live in their own crates on top of this one.
 #![deny(missing_docs)]
 
+mod batch;
 pub mod config;
 pub mod data;
 mod error;
