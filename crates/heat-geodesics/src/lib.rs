@@ -199,7 +199,9 @@
 //!   [`Triangulation::Fixed`] is smooth between re-triangulations, and jumps at each of them.
 //! - [`Triangulation::Fixed`] follows one sequence of geometries per solver: a solver shared
 //!   by unrelated shapes (a pool serving a batch) replays one shape's flips on another and
-//!   re-triangulates often. Keep one solver per trajectory.
+//!   re-triangulates often. Keep one solver per trajectory, or go back to one reference after
+//!   every re-triangulation ([`HeatGeodesicSolver::set_reference_geometry`]), as limp-losses'
+//!   `HeatGeodesicMetric::with_reference_geometry` does for a training set's template.
 //! - Memory of [`HeatGeodesicSolver::forward`]: three `n × k` f64 arrays (distances, `U`, `Φ`),
 //!   four with [`Boundary::Averaged`] on a mesh with boundary (and `U_D`). An all-pairs
 //!   matrix of a 27 894-vertex mesh alone is 6.2 GB: callers with large meshes ask for source

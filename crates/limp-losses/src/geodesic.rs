@@ -86,7 +86,11 @@ pub struct HeatGeodesicMetric {
     heat: HeatOptions,
     sources: SourceSampling,
     symmetrize: bool,
-    solvers: Mutex<Vec<HeatGeodesicSolver>>,
+    /// With [`heat_geodesics::Triangulation::Fixed`]: the geometry whose flips every solver
+    /// replays (see [`HeatGeodesicMetric::with_reference_geometry`]).
+    reference: Option<Vec<[f64; 3]>>,
+    /// Idle solvers, each with its re-triangulation count when its reference was last set.
+    solvers: Mutex<Vec<(HeatGeodesicSolver, usize)>>,
 }
 
 impl HeatGeodesicMetric {
@@ -115,8 +119,41 @@ impl HeatGeodesicMetric {
             heat,
             sources: options.sources,
             symmetrize: options.symmetrize,
-            solvers: Mutex::new(vec![solver]),
+            reference: None,
+            solvers: Mutex::new(vec![(solver, 0)]),
         })
+    }
+
+    /// The same metric replaying the intrinsic flips of `reference` (for example the template
+    /// of a training set) on every shape it measures, which makes the distances a smooth
+    /// function of the positions wherever that replay stays valid
+    /// ([`heat_geodesics::Triangulation::Fixed`], which the options must select in robust
+    /// mode). A shape on which the replay is refused is flipped afresh (its distances are then
+    /// the Delaunay mode's), and the solver that measured it goes back to `reference` before it
+    /// measures another: every evaluation starts from the same reference, whichever solver of
+    /// the pool or thread runs it, so results do not depend on scheduling.
+    ///
+    /// # Errors
+    /// [`LossError::InvalidOption`] unless the options are robust with a fixed triangulation;
+    /// [`LossError::Geodesic`] when `reference` is refused (vertex count, degenerate face).
+    pub fn with_reference_geometry(mut self, reference: &[[f64; 3]]) -> Result<Self, LossError> {
+        if !(self.heat.robust && self.heat.triangulation == heat_geodesics::Triangulation::Fixed) {
+            return Err(LossError::InvalidOption {
+                name: "reference",
+                reason: "a reference geometry needs robust mode with Triangulation::Fixed".into(),
+            });
+        }
+        check_positions(reference)?;
+        let mut solvers = std::mem::take(
+            &mut *self.solvers.lock().unwrap_or_else(|poisoned| poisoned.into_inner()),
+        );
+        for (solver, count) in &mut solvers {
+            solver.set_reference_geometry(reference)?;
+            *count = solver.num_retriangulations();
+        }
+        self.solvers = Mutex::new(solvers);
+        self.reference = Some(reference.to_vec());
+        Ok(self)
     }
 
     /// The number of vertices of the connectivity.
@@ -129,16 +166,35 @@ impl HeatGeodesicMetric {
         self.sources
     }
 
-    fn take_solver(&self) -> Result<HeatGeodesicSolver, LossError> {
+    fn take_solver(&self) -> Result<(HeatGeodesicSolver, usize), LossError> {
         let pooled = self.solvers.lock().unwrap_or_else(|poisoned| poisoned.into_inner()).pop();
         match pooled {
-            Some(solver) => Ok(solver),
-            None => Ok(HeatGeodesicSolver::new(self.num_vertices, &self.faces, self.heat.clone())?),
+            Some(pooled) => Ok(pooled),
+            None => {
+                let mut solver =
+                    HeatGeodesicSolver::new(self.num_vertices, &self.faces, self.heat.clone())?;
+                if let Some(reference) = &self.reference {
+                    solver.set_reference_geometry(reference)?;
+                }
+                let count = solver.num_retriangulations();
+                Ok((solver, count))
+            }
         }
     }
 
-    fn return_solver(&self, solver: HeatGeodesicSolver) {
-        self.solvers.lock().unwrap_or_else(|poisoned| poisoned.into_inner()).push(solver);
+    /// Puts a solver back; one that re-triangulated goes back to the reference first.
+    fn return_solver(&self, (mut solver, count): (HeatGeodesicSolver, usize)) {
+        let mut count = count;
+        if let Some(reference) = &self.reference
+            && solver.num_retriangulations() != count
+        {
+            // The reference was accepted when the metric was built: it is accepted again.
+            if solver.set_reference_geometry(reference).is_err() {
+                return;
+            }
+            count = solver.num_retriangulations();
+        }
+        self.solvers.lock().unwrap_or_else(|poisoned| poisoned.into_inner()).push((solver, count));
     }
 }
 
@@ -179,9 +235,9 @@ impl Metric for HeatGeodesicMetric {
             SourceRows::All => Sources::All,
             SourceRows::Subset(list) => Sources::Vertices(list.clone()),
         };
-        let mut solver = self.take_solver()?;
+        let (mut solver, count) = self.take_solver()?;
         let result = solver.forward(positions, &sources);
-        self.return_solver(solver);
+        self.return_solver((solver, count));
         let (distances, state) = result?;
         let symmetrize = self.symmetrize && *rows == SourceRows::All;
         let mut values = distances.values;

@@ -325,3 +325,46 @@ fn parallel_batches_share_the_solver_pool() {
         assert!(relative_difference(&batch.gradients[s], &output.gradient) <= 1e-12, "shape {s}");
     }
 }
+
+/// With a fixed triangulation replaying a reference's flips, an evaluation does not depend on
+/// what the pool's solvers measured before: a shape far from the reference (its replay refused,
+/// so it is flipped afresh) leaves no trace on the shapes measured after it, in any order.
+#[test]
+fn a_fixed_triangulation_measures_every_shape_from_the_reference() {
+    use limp_losses::heat_geodesics::Triangulation;
+    let mesh = bumpy_sphere(2, 0.3, 5);
+    let n = mesh.positions.len();
+    let options = HeatGeodesicOptions {
+        heat: HeatOptions { triangulation: Triangulation::Fixed, ..HeatOptions::default() },
+        ..HeatGeodesicOptions::default()
+    };
+    let build = || {
+        HeatGeodesicMetric::new(n, &mesh.faces, options.clone())
+            .unwrap()
+            .with_reference_geometry(&mesh.positions)
+            .unwrap()
+    };
+    let near = jittered(&mesh.positions, 1e-4, 1);
+    let far = jittered(&mesh.positions, 0.2, 2);
+    let measure = |metric: &HeatGeodesicMetric, shape: &[[f64; 3]]| {
+        metric.forward(shape, &SourceRows::All).unwrap().distances
+    };
+    let first = build();
+    let near_alone = measure(&first, &near);
+    let second = build();
+    let _ = measure(&second, &far);
+    let near_after_far = measure(&second, &near);
+    assert_eq!(near_alone, near_after_far, "the far shape's flips leaked into the next shape");
+    // The near shape replays the reference's flips: its distances differ from its own fresh
+    // Delaunay flips' only slightly, and the Delaunay-mode metric is refused a reference.
+    let delaunay = HeatGeodesicMetric::new(n, &mesh.faces, HeatGeodesicOptions::default()).unwrap();
+    let fresh = measure(&delaunay, &near);
+    let difference = near_alone.iter().zip(&fresh).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    println!("fixed vs fresh flips, largest difference {difference:e}");
+    assert!(difference < 1e-2, "{difference}");
+    let refused = HeatGeodesicMetric::new(n, &mesh.faces, HeatGeodesicOptions::default())
+        .unwrap()
+        .with_reference_geometry(&mesh.positions);
+    assert!(matches!(refused, Err(LossError::InvalidOption { .. })), "{refused:?}");
+    assert!(Metric::fingerprint(&first).contains("triangulation=Fixed"));
+}

@@ -98,11 +98,39 @@ pub struct GeodesicSection {
     pub t_coef: f64,
     /// Intrinsic Delaunay flips before building the operators (robust mode).
     pub robust: bool,
+    /// In robust mode, the flips of each decoded shape's own geometry (`delaunay`, the
+    /// default) or those of the training set's template replayed on every decoding while they
+    /// stay valid (`fixed`: distances smooth in the decoded positions between re-flips; see
+    /// `heat_geodesics::Triangulation::Fixed`).
+    #[serde(skip_serializing_if = "GeodesicTriangulation::is_default")]
+    pub triangulation: GeodesicTriangulation,
 }
 
 impl Default for GeodesicSection {
     fn default() -> Self {
-        Self { sources: 0, t_coef: 1.0, robust: true }
+        Self {
+            sources: 0,
+            t_coef: 1.0,
+            robust: true,
+            triangulation: GeodesicTriangulation::Delaunay,
+        }
+    }
+}
+
+/// `[geodesic] triangulation`: which intrinsic triangulation the decodings' geodesics use.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GeodesicTriangulation {
+    /// Each decoding's own intrinsic Delaunay flips.
+    #[default]
+    Delaunay,
+    /// The template's flips, replayed on every decoding while valid.
+    Fixed,
+}
+
+impl GeodesicTriangulation {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
     }
 }
 

@@ -39,7 +39,8 @@ pub mod trainer;
 mod training_set;
 
 pub use config::{
-    AugmentSection, DEFAULT_UP_AXIS, ErrorFormName, LengthUnit, LossSection, Priors, TrainConfig,
+    AugmentSection, DEFAULT_UP_AXIS, ErrorFormName, GeodesicTriangulation, LengthUnit, LossSection,
+    Priors, TrainConfig,
 };
 pub use data::{LoadReport, load_shapes, load_training_set};
 pub use error::TrainError;

@@ -23,9 +23,9 @@ pub use crate::training_set::{FINGERPRINT_TARGET_STRIDE, TrainingSet, TrainingSh
 use crate::batch::{
     Augment, Request, bounding_box_diagonal, draw_batch, encoder_input, pair_sampler,
 };
-use crate::config::{LengthUnit, TrainConfig};
+use crate::config::{GeodesicTriangulation, LengthUnit, TrainConfig};
 use crate::schedule::{PhaseWeights, Schedule};
-use heat_geodesics::{HeatOptions, TimeStep};
+use heat_geodesics::{HeatOptions, TimeStep, Triangulation};
 use limp_data::PairKind;
 use limp_losses::{
     DecodedShape, HeatGeodesicMetric, HeatGeodesicOptions, LossEvaluator, LossOptions,
@@ -251,6 +251,10 @@ impl<M: TrainableCodec> Trainer<M> {
                 heat: HeatOptions {
                     time_step: TimeStep::Coefficient(config.geodesic.t_coef),
                     robust: config.geodesic.robust,
+                    triangulation: match config.geodesic.triangulation {
+                        GeodesicTriangulation::Delaunay => Triangulation::Delaunay,
+                        GeodesicTriangulation::Fixed => Triangulation::Fixed,
+                    },
                     // The convention the targets use (limp_data::HeatGeodesicDistances).
                     mollification: 0.0,
                     ..HeatOptions::default()
@@ -263,6 +267,14 @@ impl<M: TrainableCodec> Trainer<M> {
             },
         )
         .map_err(|source| TrainError::Losses { source })?;
+        // A fixed triangulation replays the template's flips (the first training shape, the
+        // run's template.ply) on every decoding.
+        let geodesic = match config.geodesic.triangulation {
+            GeodesicTriangulation::Fixed if config.geodesic.robust => geodesic
+                .with_reference_geometry(&data.shapes[0].positions)
+                .map_err(|source| TrainError::Losses { source })?,
+            _ => geodesic,
+        };
         let options = LossOptions { terms: config.loss.term_options(), ..LossOptions::default() };
         let evaluator = LossEvaluator::new(Box::new(geodesic), options)
             .map_err(|source| TrainError::Losses { source })?;

@@ -483,3 +483,42 @@ fn a_second_codec_trains_through_the_same_loop() {
 
 /// The linear codec's step size (plain gradient descent on the decoder).
 const LINEAR_CODEC_LEARNING_RATE: f64 = 1.0;
+
+/// `[geodesic] triangulation = "fixed"`: the decodings' geodesics replay the template's flips.
+/// The run trains through every phase and resumes bit for bit (each evaluation starts from the
+/// template, whichever pooled solver runs it), and the choice is kept in the saved config.
+#[test]
+fn a_fixed_triangulation_trains_and_resumes_bit_for_bit() {
+    let data = tiny_family();
+    let mut config = tiny_config();
+    config.geodesic.triangulation = limp_train::config::GeodesicTriangulation::Fixed;
+    let total = config.schedule.schedule().total_steps() as u64;
+    let never = AtomicBool::new(false);
+    let full_dir = run_dir("fixed-full");
+    let mut full = Trainer::new(config.clone(), data.clone(), &full_dir, false).unwrap();
+    full.run(None, &never, &mut Silent).unwrap();
+    let split_dir = run_dir("fixed-split");
+    let mut first = Trainer::new(config.clone(), data.clone(), &split_dir, false).unwrap();
+    first.run(Some(41), &never, &mut Silent).unwrap();
+    drop(first);
+    let mut second = Trainer::new(config.clone(), data.clone(), &split_dir, true).unwrap();
+    second.run(None, &never, &mut Silent).unwrap();
+    let logs = trainer::read_metrics(&full.paths().metrics()).unwrap();
+    let resumed = trainer::read_metrics(&second.paths().metrics()).unwrap();
+    assert_eq!(logs.len() as u64, total);
+    assert!(logs.iter().all(|l| l.total.is_finite() && l.problem.is_none()));
+    assert!(logs.iter().zip(&resumed).all(|(x, y)| x.total.to_bits() == y.total.to_bits()));
+    let saved = std::fs::read_to_string(full.paths().config()).unwrap();
+    assert!(saved.contains("triangulation = \"fixed\""), "{saved}");
+    let plain = std::fs::read_to_string(
+        Trainer::new(tiny_config(), data, &run_dir("fixed-default"), false)
+            .unwrap()
+            .paths()
+            .config(),
+    )
+    .unwrap();
+    assert!(!plain.contains("triangulation"), "the default is not written: {plain}");
+    for dir in [full_dir, split_dir, run_dir("fixed-default")] {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
