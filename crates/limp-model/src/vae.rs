@@ -64,6 +64,20 @@ impl DfdxVae<Cpu> {
     }
 }
 
+/// The number of latent vectors in `codes` (`M × latent`, row-major), checked: a whole, nonzero
+/// number of them, every entry finite.
+fn code_rows(codes: &[f32], latent: usize) -> Result<usize, ModelError> {
+    if codes.is_empty() || !codes.len().is_multiple_of(latent) {
+        return Err(ModelError::WrongLength {
+            what: "codes (a whole number of latent vectors)",
+            expected: latent * (codes.len() / latent).max(1),
+            found: codes.len(),
+        });
+    }
+    check_finite("codes", codes.iter().map(|&value| f64::from(value)))?;
+    Ok(codes.len() / latent)
+}
+
 fn check_finite(what: &'static str, values: impl Iterator<Item = f64>) -> Result<(), ModelError> {
     for (index, value) in values.enumerate() {
         if !value.is_finite() {
@@ -298,15 +312,7 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
 
     fn decode(&mut self, codes: &[f32]) -> Result<Vec<[f32; 3]>, ModelError> {
         let latent = self.specs.latent;
-        if codes.is_empty() || !codes.len().is_multiple_of(latent) {
-            return Err(ModelError::WrongLength {
-                what: "codes (a whole number of latent vectors)",
-                expected: latent * (codes.len() / latent).max(1),
-                found: codes.len(),
-            });
-        }
-        check_finite("codes", codes.iter().map(|&value| f64::from(value)))?;
-        let rows = codes.len() / latent;
+        let rows = code_rows(codes, latent)?;
         if self.mode == Mode::Train && self.config.decoder.batch_norm && rows < 2 {
             return Err(ModelError::BatchTooSmall { batch: rows });
         }
@@ -322,15 +328,7 @@ impl<D: ModelDevice> ShapeCodec for DfdxVae<D> {
         points_bar: &[[f32; 3]],
     ) -> Result<(Vec<[f32; 3]>, Vec<f32>), ModelError> {
         let latent = self.specs.latent;
-        if codes.is_empty() || !codes.len().is_multiple_of(latent) {
-            return Err(ModelError::WrongLength {
-                what: "codes (a whole number of latent vectors)",
-                expected: latent * (codes.len() / latent).max(1),
-                found: codes.len(),
-            });
-        }
-        check_finite("codes", codes.iter().map(|&value| f64::from(value)))?;
-        let rows = codes.len() / latent;
+        let rows = code_rows(codes, latent)?;
         let n = self.config.num_points;
         if points_bar.len() != rows * n {
             return Err(ModelError::WrongLength {
