@@ -395,10 +395,10 @@ pub fn prepare(
     options: &PrepareOptions,
 ) -> Result<PrepareReport, PrepareError> {
     check_options(options)?;
-    check_output(from, out, options.force)?;
+    let previous = check_output(from, out, options.force)?;
     let started = Instant::now();
     let scanned = scan(from, options)?;
-    prepare_scanned(from, scanned, started.elapsed(), out, options)
+    prepare_checked(from, scanned, started.elapsed(), out, previous, options)
 }
 
 /// [`prepare`] of a manifest [`scan`] returned (`scan_time`: how long that took, for the
@@ -412,6 +412,19 @@ pub fn prepare_scanned(
 ) -> Result<PrepareReport, PrepareError> {
     check_options(options)?;
     let previous = check_output(from, out, options.force)?;
+    prepare_checked(from, scanned, scan_time, out, previous, options)
+}
+
+/// The stages after the scan, on options and an output already checked (`previous`: the
+/// dataset being replaced, as [`check_output`] found it).
+fn prepare_checked(
+    from: &Path,
+    scanned: DatasetManifest,
+    scan_time: Duration,
+    out: &Path,
+    previous: Option<DatasetManifest>,
+    options: &PrepareOptions,
+) -> Result<PrepareReport, PrepareError> {
     let mut stages: Stages = vec![("scan", scan_time)];
     fn time<T>(
         stages: &mut Stages,
