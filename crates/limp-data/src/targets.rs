@@ -50,38 +50,30 @@ pub struct TargetSpec {
 }
 
 impl Default for TargetSpec {
+    /// The definition of [`HeatGeodesicDistances::default`], with its fingerprint.
     fn default() -> Self {
-        Self::of(&HeatGeodesicDistances::default())
+        let mut spec = Self {
+            metric: TargetKind::HeatGeodesic,
+            time_coefficient: Self::default_time_coefficient(),
+            robust: Self::default_robust(),
+            fingerprint: None,
+        };
+        spec.fingerprint = Some(spec.metric_computer().fingerprint());
+        spec
     }
 }
 
 impl TargetSpec {
+    /// The coefficient of [`HeatGeodesicDistances::default`]'s `t = c·h²` (input-mesh `h`).
     fn default_time_coefficient() -> f64 {
         match HeatGeodesicDistances::default().options.time_step {
             heat_geodesics::TimeStep::Coefficient(c) => c,
-            _ => 1.0,
+            other => unreachable!("the default targets' time step is a coefficient: {other:?}"),
         }
     }
 
     fn default_robust() -> bool {
         HeatGeodesicDistances::default().options.robust
-    }
-
-    /// The spec of a heat-geodesic metric whose time step is a coefficient of `h²` (an
-    /// absolute time step has no units-free record and is not a dataset's target).
-    pub fn of(metric: &HeatGeodesicDistances) -> Self {
-        let time_coefficient = match metric.options.time_step {
-            heat_geodesics::TimeStep::Coefficient(c) => c,
-            _ => Self::default_time_coefficient(),
-        };
-        let mut spec = Self {
-            metric: TargetKind::HeatGeodesic,
-            time_coefficient,
-            robust: metric.options.robust,
-            fingerprint: None,
-        };
-        spec.fingerprint = Some(spec.metric_computer().fingerprint());
-        spec
     }
 
     /// The metric that computes the targets.
@@ -143,54 +135,50 @@ impl Dataset {
         &self,
         indices: &[usize],
     ) -> Result<(Vec<TargetMatrix>, TargetCounts), DataError> {
-        let metrics = self.bound_metrics(indices)?;
-        let cache = self.default_cache();
-        let matrices: Vec<Result<TargetMatrix, DataError>> = indices
-            .par_iter()
-            .map(|&index| {
-                let name = self.manifest.shapes[index].name();
-                let metric = metrics.for_shape(self, index);
-                cache.load_or_compute(&name, &self.shape_path(index), &self.meshes[index], metric)
-            })
-            .collect();
-        let mut counts = TargetCounts::default();
-        let matrices = matrices
-            .into_iter()
-            .map(|matrix| {
-                let matrix = matrix?;
-                match matrix.outcome {
-                    CacheOutcome::Hit => counts.cached += 1,
-                    CacheOutcome::Built(_) => counts.computed += 1,
-                }
-                Ok(matrix)
-            })
-            .collect::<Result<Vec<_>, DataError>>()?;
-        Ok((matrices, counts))
+        self.each_target(indices, |matrix| matrix)
     }
 
     /// Fills the default cache with every shape's target matrix (without keeping them).
     pub fn fill_target_cache(&self) -> Result<TargetCounts, DataError> {
         let indices: Vec<usize> = (0..self.len()).collect();
-        let metrics = self.bound_metrics(&indices)?;
+        self.each_target(&indices, drop).map(|(_, counts)| counts)
+    }
+
+    /// Reads or computes the target matrix of each shape of `indices` (in parallel), keeps what
+    /// `keep` makes of it, and counts where the matrices came from.
+    fn each_target<T: Send>(
+        &self,
+        indices: &[usize],
+        keep: impl Fn(TargetMatrix) -> T + Sync,
+    ) -> Result<(Vec<T>, TargetCounts), DataError> {
+        let metrics = self.bound_metrics(indices)?;
         let cache = self.default_cache();
-        let outcomes: Vec<Result<CacheOutcome, DataError>> = indices
+        let results: Vec<Result<(T, CacheOutcome), DataError>> = indices
             .par_iter()
             .map(|&index| {
                 let name = self.manifest.shapes[index].name();
                 let metric = metrics.for_shape(self, index);
-                cache
-                    .load_or_compute(&name, &self.shape_path(index), &self.meshes[index], metric)
-                    .map(|matrix| matrix.outcome)
+                let matrix = cache.load_or_compute(
+                    &name,
+                    &self.shape_path(index),
+                    &self.meshes[index],
+                    metric,
+                )?;
+                let outcome = matrix.outcome;
+                Ok((keep(matrix), outcome))
             })
             .collect();
         let mut counts = TargetCounts::default();
-        for outcome in outcomes {
-            match outcome? {
+        let mut kept = Vec::with_capacity(results.len());
+        for result in results {
+            let (value, outcome) = result?;
+            match outcome {
                 CacheOutcome::Hit => counts.cached += 1,
                 CacheOutcome::Built(_) => counts.computed += 1,
             }
+            kept.push(value);
         }
-        Ok(counts)
+        Ok((kept, counts))
     }
 
     /// The target metric bound to each distinct connectivity among `indices` (one for a
