@@ -292,6 +292,8 @@ fn tosca_split_option_and_copying_when_the_target_is_not_below_the_input() {
     ]);
     assert!(run.status.success(), "{}", stderr(&run));
     assert!(stdout(&run).contains("copied without decimating"), "{}", stdout(&run));
+    let copied = format!("has {input_vertices} vertices, at or below --vertices 100000");
+    assert!(stdout(&run).contains(&copied), "{}", stdout(&run));
     let manifest = DatasetManifest::read(&data).unwrap();
     assert_eq!(manifest.up_axis, Some(2), "--up-axis is written to dataset.toml");
     for shape in &manifest.shapes {

@@ -217,7 +217,7 @@ fn run_from(from: &Path, args: &Args) -> Result<()> {
         limp_data::prepare::prepare_scanned(from, scanned, started.elapsed(), &args.out, &options)
     };
     let report = run().map_err(|error| with_flags(error, args))?;
-    print_summary(from, &args.out, layout.into(), &report);
+    print_summary(from, &args.out, &options, &report);
     Ok(())
 }
 
@@ -325,7 +325,8 @@ fn with_flags(error: PrepareError, args: &Args) -> anyhow::Error {
     }
 }
 
-fn print_summary(from: &Path, out: &Path, layout: DataLayout, report: &PrepareReport) {
+fn print_summary(from: &Path, out: &Path, options: &PrepareOptions, report: &PrepareReport) {
+    let layout = options.layout;
     let PrepareReport {
         manifest,
         input_faces,
@@ -393,7 +394,7 @@ fn print_summary(from: &Path, out: &Path, layout: DataLayout, report: &PrepareRe
         Reduction::Copied => println!(
             "copied without decimating: the input has {decimated_vertices} vertices, at or below \
              --vertices {}",
-            kept_vertices.len()
+            options.vertices
         ),
         Reduction::Decimated {
             error,
