@@ -239,19 +239,11 @@ impl Operators {
         } else {
             None
         };
-        let input_corner_lengths = corner_lengths_from_edges(&topology.face_edges, edge_lengths);
-        let lengths = match &mollification {
-            Some(mollified) => {
-                let corners =
-                    corner_lengths_from_edges(&topology.face_edges, &mollified.edge_lengths);
-                validate_corner_lengths(&corners).map_err(HeatError::from_input)?;
-                &mollified.edge_lengths[..]
-            }
-            None => {
-                validate_corner_lengths(&input_corner_lengths).map_err(HeatError::from_input)?;
-                edge_lengths
-            }
-        };
+        // The lengths the triangulation starts from (the input's, mollified or not; plain mode
+        // never mollifies, so there they are the input's), checked face by face.
+        let lengths = mollification.as_ref().map_or(edge_lengths, |m| &m.edge_lengths[..]);
+        let input_corner_lengths = corner_lengths_from_edges(&topology.face_edges, lengths);
+        validate_corner_lengths(&input_corner_lengths).map_err(HeatError::from_input)?;
         let mean_edge_length = edge_lengths.iter().sum::<f64>() / edge_lengths.len() as f64;
 
         // === Triangulation: the input, a replay of the reference's flips, or the intrinsic
