@@ -216,7 +216,7 @@ fn run_from(from: &Path, args: &Args) -> Result<()> {
         );
         limp_data::prepare::prepare_scanned(from, scanned, started.elapsed(), &args.out, &options)
     };
-    let report = run().map_err(|error| with_flags(error, args))?;
+    let report = run().map_err(with_flags)?;
     print_summary(from, &args.out, &options, &report);
     Ok(())
 }
@@ -262,8 +262,7 @@ fn options(layout: Layout, args: &Args) -> Result<PrepareOptions> {
 }
 
 /// The library's error, with the flag that is the remedy where there is one.
-fn with_flags(error: PrepareError, args: &Args) -> anyhow::Error {
-    let faces_from = || args.faces_from.as_deref().map_or("".into(), |f| f.display().to_string());
+fn with_flags(error: PrepareError) -> anyhow::Error {
     match error {
         PrepareError::InputNotADirectory { path } => {
             anyhow!("{}: not a directory (--from)", path.display())
@@ -309,9 +308,9 @@ fn with_flags(error: PrepareError, args: &Args) -> anyhow::Error {
             path.display(),
             faces_from.display()
         ),
-        PrepareError::InvalidReplacedFaces { faces_from: Some(_), error } => anyhow!(
+        PrepareError::InvalidReplacedFaces { faces_from: Some(file), error } => anyhow!(
             "the faces of --faces-from {} do not make a valid mesh of every shape: {error}",
-            faces_from()
+            file.display()
         ),
         PrepareError::Data(error)
             if matches!(
