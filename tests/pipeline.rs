@@ -22,8 +22,8 @@ use limp::eval::{EvalData, EvalOptions, EvalReport, EvalSplit, evaluate};
 use limp::geodesics::{Sources, geodesic_distances};
 use limp::losses::sampling::SplitMix64;
 use limp::losses::{
-    DecodedShape, DistanceTarget, HeatGeodesicMetric, HeatGeodesicOptions, LossEvaluator,
-    LossOptions, ShapeTargets, TermOptions, TermRequest, TermWeights, disent_extrinsic,
+    DecodedShape, DistanceTarget, HeatGeodesicMetric, LossEvaluator, LossOptions, ShapeTargets,
+    TermOptions, TermRequest, TermWeights, disent_extrinsic,
 };
 use limp::mesh::{TriMesh, ValidationOptions};
 use limp::model::checkpoint::{NamedTensor, collect_tensors, restore_tensors};
@@ -101,9 +101,9 @@ fn deformed(positions: &[[f64; 3]]) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// The loss metric of the targets' definition, as training builds it.
 fn geodesic_metric(mesh: &TriMesh) -> HeatGeodesicMetric {
-    HeatGeodesicMetric::new(mesh.positions.len(), &mesh.faces, HeatGeodesicOptions::default())
-        .unwrap()
+    HeatGeodesicDistances::default().metric(mesh.positions.len(), &mesh.faces).unwrap()
 }
 
 #[test]

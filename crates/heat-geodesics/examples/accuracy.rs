@@ -12,7 +12,7 @@
 mod common;
 
 use common::{read_mesh, relative_errors};
-use heat_geodesics::{HeatOptions, Sources, TimeStep, geodesic_distances};
+use heat_geodesics::{HeatOptions, PoissonShift, Sources, TimeStep, geodesic_distances};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -65,6 +65,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     println!("| default | | | | | |");
     run("robust (default)", "default", f64::NAN, HeatOptions::default())?;
+    // The Poisson shifts: resolution-free, and potpourri3d's (its general meshes go through
+    // geometry-central's tufted cover, which doubles S, so δI acts as (δ/2)I does here).
+    for (label, shift) in [
+        ("robust, Poisson shift (δ/A)M", PoissonShift::Mass(1e-6)),
+        ("robust, Poisson shift ½δI (potpourri3d)", PoissonShift::Identity(5e-7)),
+    ] {
+        let options = HeatOptions { poisson_shift: shift, ..Default::default() };
+        run(label, "intrinsic", 1.0, options)?;
+    }
     for coefficient in [1.0, 0.75, 0.5, 0.35, 0.25] {
         for symmetrize in [false, true].into_iter().filter(|&s| all || !s) {
             for (h, time_step) in [

@@ -12,7 +12,7 @@ pub enum HeatSystem {
     /// `H = M + tS` restricted to the interior vertices, the Dirichlet heat step of
     /// [`crate::Boundary::Averaged`].
     DirichletHeat,
-    /// `P = S + δM`, the Poisson step.
+    /// `P = S + R`, the Poisson step (`R` the [`crate::PoissonShift`]).
     Poisson,
 }
 
@@ -27,6 +27,18 @@ pub enum HeatError {
         num_vertices: usize,
         /// Number of faces.
         num_faces: usize,
+    },
+    /// An array of positions whose shape is not `n × 3` (one row of three coordinates per
+    /// vertex).
+    #[error(
+        "the positions are a {rows} × {columns} array; they must be n × 3, one row per vertex{}",
+        if *rows == 3 { " (for a 3 × n array, one column per vertex, pass its transpose)" } else { "" }
+    )]
+    PositionsShape {
+        /// Rows of the array.
+        rows: usize,
+        /// Columns of the array.
+        columns: usize,
     },
     /// A vertex belongs to no face: its heat and Poisson rows would be zero.
     #[error("vertex {vertex} belongs to no face")]

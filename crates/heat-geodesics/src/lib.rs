@@ -117,7 +117,7 @@
 //!    convention; [`TimeStep::Coefficient`] takes the input mesh's);
 //! 2. `Y_f = Γ_f / sqrt(|Γ_f|² + ε²)`, `Γ = G U`;
 //! 3. `B = −Gᵀ W Y`;
-//! 4. Poisson `Φ = (S + (δ/A) M)⁻¹ B`;
+//! 4. Poisson `Φ = (S + R)⁻¹ B`, `R = δI` by default ([`PoissonShift`]);
 //! 5. `D_{v,s} = max(Φ_{v,s} − c_s, 0)` for `v` in the component of `s`, `+∞` for `v` in
 //!    another component; optionally `(D + Dᵀ)/2`. For a vertex source `c_s = Φ_{s,s}`; for
 //!    points, `c_s = Σ_j w_j (Φ_{u_j,s} − d_j) / Σ_j w_j` over the points' corners `u_j`
@@ -135,8 +135,9 @@
 //!   [`gradient_buffer`] allocates a large `∂L/∂D` with huge-page advice.
 //! - One-off functions: [`distance_from`], [`distance_from_points`], [`geodesic_distances`].
 //! - [`SurfacePoint`]: a vertex or a point of a face (barycentric coordinates).
-//! - [`Positions`]: `f64` or `f32` triples (and nalgebra types with the `nalgebra` feature).
-//! - [`HeatOptions`] (with [`TimeStep`], [`Boundary`], [`Triangulation`],
+//! - [`Positions`]: `f64` or `f32` triples (nalgebra types and ndarray arrays with the
+//!   `nalgebra` and `ndarray` features).
+//! - [`HeatOptions`] (with [`TimeStep`], [`Boundary`], [`Triangulation`], [`PoissonShift`],
 //!   [`CholeskyBackend`]), [`HeatError`].
 //! - [`PointCloudHeatSolver`]: the heat method on a point cloud without faces, through the
 //!   union of the local Delaunay triangulations of the `k` nearest neighbours (Sharp & Crane
@@ -155,8 +156,8 @@
 //!   (Edges with more than two faces are refused.)
 //! - **Several components**: the distance between vertices of different components is
 //!   `f64::INFINITY` (and stays so after symmetrization); within a component the distances
-//!   are those of the component alone, up to the Poisson regularization (`δ/A` uses the total
-//!   area) and the time step (`h` is the mean over all edges).
+//!   are those of the component alone, up to the Poisson shift ([`PoissonShift::Mass`] uses
+//!   the total area) and the time step (`h` is the mean over all edges).
 //! - **No negative distances**: `Φ − Φ_s` can dip below zero next to a source on meshes with
 //!   boundary or obtuse triangles (on a flat lattice of 163° angles, 8 % of all pairs in
 //!   plain mode, down to −2.2 where the distance is 15; a few pairs in robust mode, next to
@@ -187,8 +188,11 @@
 //! # Features
 //! - `nalgebra` (off by default): [`Positions`] for slices and vectors of `nalgebra::Point3`
 //!   and `Vector3` (`f64` or `f32`) and for `Matrix3xX` (the `f64` matrix is borrowed without
-//!   a copy). There is no ndarray interop; an `(n, 3)` array in standard layout is
-//!   `as_slice()` away from `&[f64]`, whose `as_chunks::<3>()` is `&[[f64; 3]]`.
+//!   a copy).
+//! - `ndarray` (off by default): [`Positions`] for `n × 3` arrays and views of `f64` or `f32`
+//!   (an `f64` array in standard layout is borrowed; another shape is
+//!   [`HeatError::PositionsShape`]). `Array2::from(gradient.positions)` gives the gradient
+//!   back as an `n × 3` array.
 //!
 //! # Current state / limitations
 //! - Distances are the heat method's approximation (about 1 % mean error on a 2 562-vertex
@@ -245,8 +249,8 @@ pub use cholesky::{CholeskyBackend, FactorizationError};
 pub use error::{HeatError, HeatSystem};
 pub use memory::gradient_buffer;
 pub use options::{
-    Boundary, DEFAULT_MOLLIFICATION, DistanceMatrix, HeatGradient, HeatOptions, Sources, TimeStep,
-    Triangulation,
+    Boundary, DEFAULT_MOLLIFICATION, DistanceMatrix, HeatGradient, HeatOptions, PoissonShift,
+    Sources, TimeStep, Triangulation,
 };
 pub use point_cloud::{
     PointCloudError, PointCloudHeatSolver, PointCloudOptions, PointCloudState,

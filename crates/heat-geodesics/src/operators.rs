@@ -6,7 +6,7 @@
 use crate::cholesky::{CholeskyBackend, SpdFactorization, SymmetricPattern};
 use crate::error::{HeatError, HeatSystem};
 use crate::faces::{FaceBars, FaceData};
-use crate::options::{HeatOptions, TimeStep};
+use crate::options::{HeatOptions, PoissonShift, TimeStep};
 use mesh_calculus::{
     EdgeTopology, IntrinsicDelaunay, IntrinsicMollification, LaplacianAssembly, REPLAY_MARGIN,
     corner_cotans, corner_cotans_vjp, corner_lengths_from_edges, corner_lengths_from_edges_vjp,
@@ -188,7 +188,8 @@ pub(crate) struct Operators {
     pub time: f64,
     /// The mollified input lengths (robust mode with a positive margin).
     pub mollification: Option<IntrinsicMollification>,
-    /// `δ / A` of the Poisson system, and `A`.
+    /// `δ / A` of the Poisson shift [`crate::PoissonShift::Mass`] (`0` for `Identity`, whose
+    /// shift does not depend on the geometry), and `A`.
     pub poisson_mass_scale: f64,
     pub total_area: f64,
     pub pattern: PatternCache,
@@ -289,7 +290,10 @@ impl Operators {
         let hat_gradients = face_hat_gradients(&corner_lengths);
         let mass = lumped_mass(num_vertices, &triangulation_faces, &areas);
         let total_area: f64 = areas.iter().sum();
-        let poisson_mass_scale = options.poisson_regularization / total_area;
+        let (poisson_identity, poisson_mass_scale) = match options.poisson_shift {
+            PoissonShift::Identity(delta) => (delta, 0.0),
+            PoissonShift::Mass(delta) => (0.0, delta / total_area),
+        };
 
         let mut pattern = match cache {
             Some(cache) if cache.faces == triangulation_faces => cache,
@@ -301,7 +305,7 @@ impl Operators {
         let mut poisson_values = stiffness.clone();
         for (i, &slot) in diagonal.iter().enumerate() {
             heat_values[slot] += mass[i];
-            poisson_values[slot] += poisson_mass_scale * mass[i];
+            poisson_values[slot] += poisson_identity + poisson_mass_scale * mass[i];
         }
 
         // === Numeric factorizations (symbolic analysis reused from the pattern cache).
@@ -360,7 +364,7 @@ impl Operators {
     ) -> Vec<f64> {
         let assembly = &self.pattern.assembly;
         let diagonal = assembly.diagonal_slots();
-        // === Matrices: P = S + (δ/A) M, H = M + t S.
+        // === Matrices: P = S + r I + (δ/A) M (r constant), H = M + t S.
         let stiffness_bar: Vec<f64> =
             poisson_bar.iter().zip(heat_bar).map(|(p, h)| p + self.time * h).collect();
         let mut mass_bar = vec![0.0; self.num_vertices];
@@ -459,10 +463,14 @@ mod tests {
         let operators =
             Operators::build(6, topology, faces, lengths, options, None, None, None).unwrap();
         let diagonal = operators.pattern.assembly.diagonal_slots().to_vec();
+        let identity_shift = match options.poisson_shift {
+            PoissonShift::Identity(delta) => delta,
+            _ => 0.0,
+        };
         let mut poisson = operators.stiffness.clone();
         let mut heat: Vec<f64> = operators.stiffness.iter().map(|s| operators.time * s).collect();
         for (i, &slot) in diagonal.iter().enumerate() {
-            poisson[slot] += operators.poisson_mass_scale * operators.mass[i];
+            poisson[slot] += identity_shift + operators.poisson_mass_scale * operators.mass[i];
             heat[slot] += operators.mass[i];
         }
         let (poisson_bar, heat_bar, face_bars) = bars;
@@ -488,7 +496,12 @@ mod tests {
             HeatOptions::default(),
             HeatOptions {
                 time_step: TimeStep::Absolute(0.3),
-                poisson_regularization: 0.1,
+                poisson_shift: PoissonShift::Mass(0.1),
+                ..Default::default()
+            },
+            HeatOptions {
+                time_step: TimeStep::Absolute(0.3),
+                poisson_shift: PoissonShift::Identity(0.1),
                 ..Default::default()
             },
         ];

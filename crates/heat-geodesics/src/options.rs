@@ -72,6 +72,43 @@ pub enum Triangulation {
     Fixed,
 }
 
+/// The shift `P = S + R` that makes the Poisson system of step 4 definite: the cotan stiffness
+/// `S` alone is singular (it annihilates constants). The right-hand side sums to zero, so `R`
+/// leaves the constant part alone and scales each other eigencomponent of the solution by
+/// `λ / (λ + r)`: the distances shrink, most in their smoothest part, by about `r / λ₁`
+/// relative (`λ₁` the first nonzero eigenvalue of `S` against `R`'s weights). Both choices are
+/// invariant under a scaling of the mesh (cotangents are dimensionless).
+///
+/// That shrinking is a bias, whose sign of effect on the error depends on the mesh: on the
+/// decimated FAUST scans of the crate README's accuracy table (`t = h²`, where the heat method
+/// overestimates) `Identity(1e-6)` gives 2.556 % and 1.900 % where `Mass(1e-6)` gives 2.566 %
+/// and 1.919 %; on icospheres (40 sampled sources against great circles) it is the other way,
+/// and grows with the vertex count: 1.047 % against 1.040 % at 2 562 vertices, 0.728 % against
+/// 0.615 % at 40 962. Prefer `Mass` for meshes of more than about 10 000 vertices.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum PoissonShift {
+    /// `R = δ I` (the default, `δ = 1e-6`: geometry-central's robust heat method on a manifold
+    /// mesh). The same shift at every vertex, so the perturbation, about `δ n / (λ₁ A)` relative
+    /// with `λ₁` the first nonzero Laplace–Beltrami eigenvalue and `A` the area (`λ₁ A ≈ 25` on a
+    /// sphere), grows with the vertex count `n`: 4e-5 at 1 000 vertices, 4e-3 at 100 000.
+    /// potpourri3d, which builds a general (not manifold) geometry-central mesh, runs the method
+    /// on the intrinsic tufted cover, where every face counts twice: its distances are those of
+    /// `Identity(5e-7)`, to rounding (`tests/potpourri3d.rs`: 2.5e-14 relative).
+    Identity(f64),
+    /// `R = (δ / A) M`, `A` = total area, `M` the lumped mass: a perturbation of about
+    /// `δ / (λ₁ A)` relative at any resolution (4e-8 for `δ = 1e-6` on a sphere). The crate's
+    /// convention before `Identity` became the default, and that of limp's training targets.
+    /// Differentiated (through `M` and `A`).
+    Mass(f64),
+}
+
+impl Default for PoissonShift {
+    fn default() -> Self {
+        PoissonShift::Identity(1e-6)
+    }
+}
+
 /// The default [`HeatOptions::mollification`]: geometry-central's robust heat method mollifies
 /// with `δ = 1e-5 ·` mean edge length.
 pub const DEFAULT_MOLLIFICATION: f64 = 1e-5;
@@ -99,11 +136,9 @@ pub struct HeatOptions {
     /// In robust mode, whether the flips are chosen afresh for every geometry or replayed from
     /// a reference geometry (default [`Triangulation::Delaunay`]; see [`Triangulation`]).
     pub triangulation: Triangulation,
-    /// δ of the Poisson system `P = S + (δ / A) M`, `A` = total area (default `1e-6`). `S`
-    /// alone is singular (constants); this makes P definite while perturbing distances by
-    /// about δ / (λ₁ A) relative (λ₁ = first nonzero eigenvalue, λ₁A ≈ 25 on a sphere), and
-    /// it is scale-free.
-    pub poisson_regularization: f64,
+    /// The shift that makes the Poisson system definite (default
+    /// `PoissonShift::Identity(1e-6)`, geometry-central's; see [`PoissonShift`]).
+    pub poisson_shift: PoissonShift,
     /// Return `(D + Dᵀ)/2` (needs `Sources::All`; default `false`).
     pub symmetrize: bool,
     /// Right-hand sides solved together in one panel (default 32: one SIMD panel of the
@@ -126,7 +161,7 @@ impl Default for HeatOptions {
             robust: true,
             mollification: DEFAULT_MOLLIFICATION,
             triangulation: Triangulation::Delaunay,
-            poisson_regularization: 1e-6,
+            poisson_shift: PoissonShift::default(),
             symmetrize: false,
             chunk_columns: 32,
             threads: 0,
@@ -157,8 +192,9 @@ impl HeatOptions {
         if !(self.mollification.is_finite() && self.mollification >= 0.0) {
             return invalid("mollification", "must be finite and non-negative");
         }
-        if !(self.poisson_regularization.is_finite() && self.poisson_regularization > 0.0) {
-            return invalid("poisson_regularization", "must be finite and positive");
+        let (PoissonShift::Identity(delta) | PoissonShift::Mass(delta)) = self.poisson_shift;
+        if !(delta.is_finite() && delta > 0.0) {
+            return invalid("poisson_shift", "must be finite and positive");
         }
         if self.chunk_columns == 0 {
             return invalid("chunk_columns", "must be at least 1");

@@ -23,9 +23,9 @@
 //! `S`, `M`, the hat gradients and the areas are those of the soup's triangles in 3-D (their
 //! edge lengths `|x_a − x_b|`), `t = c·h²` with `h` the mean length of the soup's distinct
 //! edges. Scaling `S`, `M` and the areas together by 3 changes `U` by `1/3`, which the
-//! normalization removes, and `B` and `P` by 3 each (but for the Poisson regularization, which
-//! becomes `δ/3`: immaterial at `δ = 1e-6`), so the distances are those of the Sharp–Crane
-//! weights.
+//! normalization removes, and `B` and `P` by 3 each (but for the Poisson shift, which becomes a
+//! third as large against them: immaterial at `δ = 1e-6`), so the distances are those of the
+//! Sharp–Crane weights.
 //!
 //! # Fixed structure, smooth distances
 //! Neighbourhoods, tangent planes and fans are discrete choices: they are made once, from the
@@ -212,7 +212,7 @@ impl PointCloudHeatSolver {
         options: PointCloudOptions,
     ) -> Result<Self, PointCloudError> {
         options.validate()?;
-        let points = points.to_f64_positions();
+        let points = points.to_f64_positions().map_err(PointCloudError::Heat)?;
         let points: &[[f64; 3]] = &points;
         let k = options.neighbours;
         let num_points = points.len();
@@ -366,7 +366,7 @@ pub fn point_cloud_distances<P: Positions + ?Sized>(
     sources: &Sources,
     options: &PointCloudOptions,
 ) -> Result<DistanceMatrix, PointCloudError> {
-    let points = points.to_f64_positions();
+    let points = points.to_f64_positions().map_err(PointCloudError::Heat)?;
     PointCloudHeatSolver::new(&points[..], options.clone())?.distances(&points[..], sources)
 }
 

@@ -193,7 +193,7 @@ impl HeatGeodesicSolver {
                 reason: "a reference geometry needs robust mode with Triangulation::Fixed".into(),
             });
         }
-        let positions = positions.to_f64_positions();
+        let positions = positions.to_f64_positions()?;
         self.check_positions(&positions)?;
         let lengths = edge_lengths(&positions, &self.topology.edges);
         let input = corner_lengths_from_edges(&self.topology.face_edges, &lengths);
@@ -227,7 +227,7 @@ impl HeatGeodesicSolver {
     /// [`HeatError::DegenerateFace`], [`HeatError::IntrinsicDelaunay`],
     /// [`HeatError::Factorization`].
     pub fn prefactor<P: Positions + ?Sized>(&mut self, positions: &P) -> Result<(), HeatError> {
-        self.prefactor_f64(&positions.to_f64_positions())
+        self.prefactor_f64(&positions.to_f64_positions()?)
     }
 
     fn check_positions(&self, positions: &[[f64; 3]]) -> Result<(), HeatError> {
@@ -383,7 +383,7 @@ impl HeatGeodesicSolver {
     ) -> Result<(DistanceMatrix, HeatState), HeatError> {
         self.check_symmetrize(sources)?;
         let columns = Columns::from_sources(sources, self.num_vertices)?;
-        let (values, state) = self.forward_columns(&positions.to_f64_positions(), columns)?;
+        let (values, state) = self.forward_columns(&positions.to_f64_positions()?, columns)?;
         let distances = DistanceMatrix {
             sources: state.columns.vertices().to_vec(),
             num_vertices: self.num_vertices,
@@ -407,7 +407,7 @@ impl HeatGeodesicSolver {
     ) -> Result<(Vec<f64>, HeatState), HeatError> {
         self.check_points()?;
         let columns = Columns::from_point_sets(sets, self.num_vertices, &self.faces)?;
-        self.forward_columns(&positions.to_f64_positions(), columns)
+        self.forward_columns(&positions.to_f64_positions()?, columns)
     }
 
     fn forward_columns(
@@ -489,7 +489,7 @@ pub fn geodesic_distances<P: Positions + ?Sized>(
     sources: &Sources,
     options: &HeatOptions,
 ) -> Result<DistanceMatrix, HeatError> {
-    let positions = positions.to_f64_positions();
+    let positions = positions.to_f64_positions()?;
     HeatGeodesicSolver::new(positions.len(), faces, options.clone())?
         .distances(&*positions, sources)
 }
@@ -508,7 +508,7 @@ pub fn distance_from<P: Positions + ?Sized>(
     vertex: u32,
     options: &HeatOptions,
 ) -> Result<Vec<f64>, HeatError> {
-    let positions = positions.to_f64_positions();
+    let positions = positions.to_f64_positions()?;
     let mut solver = HeatGeodesicSolver::new(positions.len(), faces, options.clone())?;
     solver.prefactor(&*positions)?;
     solver.distance_from(vertex)
@@ -526,7 +526,7 @@ pub fn distance_from_points<P: Positions + ?Sized>(
     points: &[SurfacePoint],
     options: &HeatOptions,
 ) -> Result<Vec<f64>, HeatError> {
-    let positions = positions.to_f64_positions();
+    let positions = positions.to_f64_positions()?;
     let mut solver = HeatGeodesicSolver::new(positions.len(), faces, options.clone())?;
     solver.prefactor(&*positions)?;
     solver.distance_from_points(points)

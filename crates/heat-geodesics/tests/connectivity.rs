@@ -37,7 +37,9 @@ fn distances_between_components_are_infinite_and_within_them_unchanged() {
                     if (s < n) != (v < n) {
                         assert_eq!(distance, f64::INFINITY, "{options:?}: {s} → {v}");
                     } else {
-                        // The same sphere alone, up to the Poisson regularization δ/A (A doubled).
+                        // The same sphere alone: the default shift δI acts vertex by vertex, so
+                        // the blocks are those of each sphere (`PoissonShift::Mass` would halve
+                        // its δ/A, A doubled).
                         let reference = alone.get(s % n, v % n);
                         largest_change = largest_change.max((distance - reference).abs());
                     }

@@ -8,8 +8,8 @@ use common::{
     Random, finite_difference_error, great_circle, icosphere, normalize, relative_errors,
 };
 use heat_geodesics::{
-    HeatError, HeatOptions, PointCloudError, PointCloudHeatSolver, PointCloudOptions, Sources,
-    TimeStep, geodesic_distances, point_cloud_distances,
+    HeatError, HeatOptions, PointCloudError, PointCloudHeatSolver, PointCloudOptions, PoissonShift,
+    Sources, TimeStep, geodesic_distances, point_cloud_distances,
 };
 
 fn all_pairs_exact(points: &[[f64; 3]], distance: impl Fn([f64; 3], [f64; 3]) -> f64) -> Vec<f64> {
@@ -33,7 +33,13 @@ fn icosphere_points_give_great_circle_distances_and_the_mesh_heat_method() {
         point_cloud_distances(&sphere.positions, &Sources::All, &PointCloudOptions::default())
             .unwrap();
     let (cloud_relative, cloud_absolute) = relative_errors(&cloud.values, &exact);
-    let plain = HeatOptions { robust: false, ..Default::default() };
+    // The cloud's soup holds each face three times (below), so its stiffness and mass are three
+    // times the mesh's, and the default shift `δI` is a third as large against them.
+    let plain = HeatOptions {
+        robust: false,
+        poisson_shift: PoissonShift::Identity(1e-6 / 3.0),
+        ..Default::default()
+    };
     let mesh = geodesic_distances(&sphere.positions, &sphere.faces, &Sources::All, &plain).unwrap();
     let (mesh_relative, _) = relative_errors(&mesh.values, &exact);
     let (from_mesh, _) = relative_errors(&cloud.values, &mesh.values);
@@ -44,11 +50,11 @@ fn icosphere_points_give_great_circle_distances_and_the_mesh_heat_method() {
     for s in 0..n {
         assert_eq!(cloud.get(s, s), 0.0, "zero at source {s}");
     }
-    // Measured 0.01031, as the mesh: the local Delaunay fans of the icosphere's points are the
+    // Measured 0.01034, as the mesh: the local Delaunay fans of the icosphere's points are the
     // icosphere's own faces, each in the soup three times, so the two methods differ only by
-    // the Poisson regularization (measured 1.9e-8 relative).
+    // rounding (measured 2.6e-14 relative).
     assert!(cloud_relative <= 0.0105, "mean relative error {cloud_relative}");
-    assert!(from_mesh <= 1e-6, "mean relative difference from the mesh heat method {from_mesh}");
+    assert!(from_mesh <= 1e-10, "mean relative difference from the mesh heat method {from_mesh}");
 }
 
 #[test]

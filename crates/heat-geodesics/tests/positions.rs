@@ -1,6 +1,6 @@
-//! Positions in other forms than `f64` triples: `f32` triples, and (with the `nalgebra`
-//! feature) nalgebra points, vectors and `3 × n` matrices give, bit for bit, the answers of
-//! the same positions as `f64` triples.
+//! Positions in other forms than `f64` triples: `f32` triples, (with the `nalgebra` feature)
+//! nalgebra points, vectors and `3 × n` matrices, and (with the `ndarray` feature) `n × 3`
+//! arrays give, bit for bit, the answers of the same positions as `f64` triples.
 
 mod common;
 
@@ -43,7 +43,7 @@ fn f32_positions_give_the_f64_answer_of_the_converted_positions() {
     let bar = vec![1.0; d_single.values.len()];
     assert_eq!(state_single.vjp(&bar).unwrap(), state_double.vjp(&bar).unwrap());
     // The f64 input is borrowed, not copied.
-    assert!(matches!(double.to_f64_positions(), std::borrow::Cow::Borrowed(_)));
+    assert!(matches!(double.to_f64_positions(), Ok(std::borrow::Cow::Borrowed(_))));
     // Non-finite f32 coordinates are refused like f64 ones.
     let mut broken = single.clone();
     broken[5][1] = f32::NAN;
@@ -71,5 +71,46 @@ fn nalgebra_positions_give_the_answer_of_the_same_triples() {
     assert_eq!(distance_from(&matrix, &faces, 11, &options).unwrap(), expected);
     assert_eq!(distance_from(&matrix_f32, &faces, 11, &options).unwrap(), expected);
     // The f64 matrix is column-major: borrowed as triples without a copy.
-    assert!(matches!(matrix.to_f64_positions(), std::borrow::Cow::Borrowed(_)));
+    assert!(matches!(matrix.to_f64_positions(), Ok(std::borrow::Cow::Borrowed(_))));
+}
+
+#[cfg(feature = "ndarray")]
+#[test]
+fn ndarray_positions_give_the_answer_of_the_same_triples() {
+    use heat_geodesics::HeatError;
+    use ndarray::{Array2, ArrayView2};
+    use std::borrow::Cow;
+    let (single, Mesh { positions: double, faces }) = single_and_double();
+    let n = double.len();
+    let options = HeatOptions::default();
+    let expected = distance_from(&double, &faces, 11, &options).unwrap();
+    let array = Array2::from(double.clone());
+    assert_eq!(array.dim(), (n, 3));
+    let view: ArrayView2<f32> = ArrayView2::from_shape((n, 3), single.as_flattened()).unwrap();
+    // 3 × n in standard layout, one column per vertex: its transpose is not contiguous by rows.
+    let columns = Array2::from_shape_fn((3, n), |(c, v)| double[v][c]);
+    assert_eq!(distance_from(&array, &faces, 11, &options).unwrap(), expected);
+    assert_eq!(distance_from(&array.view(), &faces, 11, &options).unwrap(), expected);
+    assert_eq!(distance_from(&view, &faces, 11, &options).unwrap(), expected);
+    assert_eq!(distance_from(&columns.t(), &faces, 11, &options).unwrap(), expected);
+    // Standard layout in f64 is borrowed; the transposed view is copied.
+    assert!(matches!(array.to_f64_positions(), Ok(Cow::Borrowed(_))));
+    assert!(matches!(columns.t().to_f64_positions(), Ok(Cow::Owned(_))));
+
+    // The gradient goes back into an array of the same shape.
+    let mut solver = HeatGeodesicSolver::new(n, &faces, options.clone()).unwrap();
+    let (d, state) = solver.forward(&array, &Sources::Vertices(vec![3])).unwrap();
+    let gradient = Array2::from(state.vjp(&vec![1.0; d.values.len()]).unwrap().positions);
+    assert_eq!(gradient.dim(), (n, 3));
+
+    // Any other shape is refused, naming it; a 3 × n array is told to pass its transpose.
+    let wide = Array2::<f64>::zeros((n, 4));
+    assert_eq!(
+        distance_from(&wide, &faces, 11, &options),
+        Err(HeatError::PositionsShape { rows: n, columns: 4 })
+    );
+    let error = solver.prefactor(&columns).unwrap_err();
+    assert_eq!(error, HeatError::PositionsShape { rows: 3, columns: n });
+    assert!(error.to_string().contains("pass its transpose"), "{error}");
+    assert!(!HeatError::PositionsShape { rows: 4, columns: 2 }.to_string().contains("transpose"));
 }

@@ -35,16 +35,18 @@ pub struct HeatGeodesicDistances {
 
 impl Default for HeatGeodesicDistances {
     /// Robust mode, symmetrized, `t = h²` with `h` the mean edge length of the *input* mesh
-    /// ([`heat_geodesics::TimeStep::Coefficient`]) and no mollification: the definition every
+    /// ([`heat_geodesics::TimeStep::Coefficient`]), no mollification and the mass-weighted
+    /// Poisson shift ([`heat_geodesics::PoissonShift::Mass`]`(1e-6)`): the definition every
     /// dataset and training run has used, kept when `heat-geodesics`' own defaults moved to
-    /// geometry-central's convention (intrinsic `h`, mollification), so that targets, their
-    /// caches and trained results stay what they were.
+    /// geometry-central's conventions (intrinsic `h`, mollification, `δI`), so that targets,
+    /// their caches and trained results stay what they were.
     fn default() -> Self {
         Self {
             options: heat_geodesics::HeatOptions {
                 symmetrize: true,
                 time_step: heat_geodesics::TimeStep::Coefficient(1.0),
                 mollification: 0.0,
+                poisson_shift: heat_geodesics::PoissonShift::Mass(1e-6),
                 ..Default::default()
             },
         }

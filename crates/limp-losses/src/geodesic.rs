@@ -52,9 +52,16 @@ impl HeatGeodesicOptions {
     /// stay valid.
     pub fn fingerprint(&self) -> String {
         let heat = &self.heat;
+        // The mass-weighted shift was the only one when the key was first written.
+        let poisson = match heat.poisson_shift {
+            heat_geodesics::PoissonShift::Mass(delta) => {
+                format!("poisson_regularization={delta:?}")
+            }
+            other => format!("poisson_shift={other:?}"),
+        };
         let mut key = format!(
-            "heat v1 time_step={:?} epsilon={:?} robust={} poisson_regularization={:?} backend={:?}",
-            heat.time_step, heat.epsilon, heat.robust, heat.poisson_regularization, heat.backend
+            "heat v1 time_step={:?} epsilon={:?} robust={} {poisson} backend={:?}",
+            heat.time_step, heat.epsilon, heat.robust, heat.backend
         );
         if heat.boundary != heat_geodesics::Boundary::default() {
             key += &format!(" boundary={:?}", heat.boundary);

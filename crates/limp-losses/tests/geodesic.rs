@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use limp_losses::heat_geodesics::{HeatOptions, Sources, geodesic_distances};
+use limp_losses::heat_geodesics::{HeatOptions, PoissonShift, Sources, geodesic_distances};
 use limp_losses::{
     DecodedShape, DistanceTarget, ErrorForm, HeatGeodesicMetric, HeatGeodesicOptions, LossError,
     LossEvaluator, LossOptions, Metric, Reduction, ShapeTargets, SourceRows, SourceSampling,
@@ -367,4 +367,22 @@ fn a_fixed_triangulation_measures_every_shape_from_the_reference() {
         .with_reference_geometry(&mesh.positions);
     assert!(matches!(refused, Err(LossError::InvalidOption { .. })), "{refused:?}");
     assert!(Metric::fingerprint(&first).contains("triangulation=Fixed"));
+}
+
+/// The Poisson shift changes the distances, so the key: the mass-weighted shift, the only one
+/// when keys were first written, keeps its old spelling, and geometry-central's `δI` (the heat
+/// method's default) is spelled out.
+#[test]
+fn the_poisson_shift_enters_the_fingerprint_with_the_old_spelling_for_the_mass_shift() {
+    let with = |poisson_shift| {
+        let heat = HeatOptions { poisson_shift, ..HeatOptions::default() };
+        HeatGeodesicOptions { heat, ..HeatGeodesicOptions::default() }.fingerprint()
+    };
+    let mass = with(PoissonShift::Mass(1e-6));
+    let identity = with(PoissonShift::Identity(1e-6));
+    assert!(mass.contains(" poisson_regularization=1e-6 "), "{mass}");
+    assert!(identity.contains(" poisson_shift=Identity(1e-6) "), "{identity}");
+    assert_eq!(HeatGeodesicOptions::default().fingerprint(), identity);
+    assert_ne!(with(PoissonShift::Identity(5e-7)), identity);
+    assert_ne!(with(PoissonShift::Mass(1e-5)), mass);
 }

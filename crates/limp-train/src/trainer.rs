@@ -255,9 +255,9 @@ impl<M: TrainableCodec> Trainer<M> {
                         GeodesicTriangulation::Delaunay => Triangulation::Delaunay,
                         GeodesicTriangulation::Fixed => Triangulation::Fixed,
                     },
-                    // The convention the targets use (limp_data::HeatGeodesicDistances).
-                    mollification: 0.0,
-                    ..HeatOptions::default()
+                    // The rest is the convention the targets use (mollification, Poisson
+                    // shift), taken from their definition so the two cannot drift apart.
+                    ..limp_data::HeatGeodesicDistances::default().options
                 },
                 sources: match config.geodesic.sources {
                     0 => SourceSampling::All,
