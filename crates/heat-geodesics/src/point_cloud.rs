@@ -206,7 +206,9 @@ impl PointCloudHeatSolver {
     /// # Errors
     /// [`PointCloudError::InvalidOption`], [`PointCloudError::TooFewPoints`],
     /// [`PointCloudError::NonFinitePoint`], [`PointCloudError::CoincidentPoints`],
-    /// [`PointCloudError::DegenerateNeighbourhood`] (each naming the first offending point).
+    /// [`PointCloudError::DegenerateNeighbourhood`] (each naming the first offending point);
+    /// [`PointCloudError::Heat`] with [`HeatError::PositionsShape`] for an array of points that
+    /// is not `n × 3`.
     pub fn new<P: Positions + ?Sized>(
         points: &P,
         options: PointCloudOptions,

@@ -180,9 +180,9 @@ impl HeatGeodesicSolver {
     ///
     /// # Errors
     /// [`HeatError::InvalidOption`] (`triangulation`) unless the options are robust with
-    /// [`Triangulation::Fixed`]; [`HeatError::PositionCountMismatch`],
-    /// [`HeatError::NonFinitePosition`], [`HeatError::DegenerateFace`],
-    /// [`HeatError::IntrinsicDelaunay`].
+    /// [`Triangulation::Fixed`]; [`HeatError::PositionsShape`] (an array that is not `n × 3`),
+    /// [`HeatError::PositionCountMismatch`], [`HeatError::NonFinitePosition`],
+    /// [`HeatError::DegenerateFace`], [`HeatError::IntrinsicDelaunay`].
     pub fn set_reference_geometry<P: Positions + ?Sized>(
         &mut self,
         positions: &P,
@@ -223,6 +223,7 @@ impl HeatGeodesicSolver {
     /// `positions` are `f64` or `f32` triples (or nalgebra values, see [`Positions`]).
     ///
     /// # Errors
+    /// [`HeatError::PositionsShape`] (an array that is not `n × 3`),
     /// [`HeatError::PositionCountMismatch`], [`HeatError::NonFinitePosition`],
     /// [`HeatError::DegenerateFace`], [`HeatError::IntrinsicDelaunay`],
     /// [`HeatError::Factorization`].

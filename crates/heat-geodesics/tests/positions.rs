@@ -113,4 +113,16 @@ fn ndarray_positions_give_the_answer_of_the_same_triples() {
     assert_eq!(error, HeatError::PositionsShape { rows: 3, columns: n });
     assert!(error.to_string().contains("pass its transpose"), "{error}");
     assert!(!HeatError::PositionsShape { rows: 4, columns: 2 }.to_string().contains("transpose"));
+    // The point-cloud solver takes the same arrays, and refuses the same shapes.
+    let cloud = heat_geodesics::point_cloud_distances(
+        &array,
+        &Sources::Vertices(vec![11]),
+        &heat_geodesics::PointCloudOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(cloud.num_vertices, n);
+    assert_eq!(
+        heat_geodesics::PointCloudHeatSolver::new(&wide, Default::default()).unwrap_err(),
+        heat_geodesics::PointCloudError::Heat(HeatError::PositionsShape { rows: n, columns: 4 })
+    );
 }
