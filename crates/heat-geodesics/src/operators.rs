@@ -6,7 +6,7 @@
 use crate::cholesky::{CholeskyBackend, SpdFactorization, SymmetricPattern};
 use crate::error::{HeatError, HeatSystem};
 use crate::faces::{FaceBars, FaceData};
-use crate::options::{HeatOptions, PoissonShift, TimeStep};
+use crate::options::{HeatOptions, TimeStep};
 use mesh_calculus::{
     EdgeTopology, IntrinsicDelaunay, IntrinsicMollification, LaplacianAssembly, REPLAY_MARGIN,
     corner_cotans, corner_cotans_vjp, corner_lengths_from_edges, corner_lengths_from_edges_vjp,
@@ -290,10 +290,7 @@ impl Operators {
         let hat_gradients = face_hat_gradients(&corner_lengths);
         let mass = lumped_mass(num_vertices, &triangulation_faces, &areas);
         let total_area: f64 = areas.iter().sum();
-        let (poisson_identity, poisson_mass_scale) = match options.poisson_shift {
-            PoissonShift::Identity(delta) => (delta, 0.0),
-            PoissonShift::Mass(delta) => (0.0, delta / total_area),
-        };
+        let (poisson_identity, poisson_mass_scale) = options.poisson_shift.coefficients(total_area);
 
         let mut pattern = match cache {
             Some(cache) if cache.faces == triangulation_faces => cache,
@@ -428,6 +425,7 @@ impl Operators {
 mod tests {
     use super::*;
     use crate::cholesky::test_matrices::unit_random;
+    use crate::options::PoissonShift;
 
     /// The octahedron, as faces and its 12 edge lengths; stretching edge `[0, 2]` makes the
     /// angles opposite it obtuse, so robust mode flips it.
@@ -463,10 +461,7 @@ mod tests {
         let operators =
             Operators::build(6, topology, faces, lengths, options, None, None, None).unwrap();
         let diagonal = operators.pattern.assembly.diagonal_slots().to_vec();
-        let identity_shift = match options.poisson_shift {
-            PoissonShift::Identity(delta) => delta,
-            _ => 0.0,
-        };
+        let (identity_shift, _) = options.poisson_shift.coefficients(operators.total_area);
         let mut poisson = operators.stiffness.clone();
         let mut heat: Vec<f64> = operators.stiffness.iter().map(|s| operators.time * s).collect();
         for (i, &slot) in diagonal.iter().enumerate() {

@@ -109,6 +109,16 @@ impl Default for PoissonShift {
     }
 }
 
+impl PoissonShift {
+    /// `(r, s)` of `R = r I + s M` for a mesh of total area `A` (one of the two is zero).
+    pub(crate) fn coefficients(self, total_area: f64) -> (f64, f64) {
+        match self {
+            PoissonShift::Identity(delta) => (delta, 0.0),
+            PoissonShift::Mass(delta) => (0.0, delta / total_area),
+        }
+    }
+}
+
 /// The default [`HeatOptions::mollification`]: geometry-central's robust heat method mollifies
 /// with `δ = 1e-5 ·` mean edge length.
 pub const DEFAULT_MOLLIFICATION: f64 = 1e-5;

@@ -93,20 +93,7 @@ impl HeatGeodesicSolver {
             Boundary::Neumann => None,
             Boundary::Averaged => boundary_vertices(num_vertices, &topology).map(Arc::from),
         };
-        let pool = worker_pool(options.threads)?;
-        Ok(Self {
-            num_vertices,
-            faces: faces.to_vec(),
-            topology: Arc::new(topology),
-            components,
-            boundary,
-            options,
-            pool,
-            recycled: Arc::default(),
-            current: None,
-            reference: None,
-            retriangulations: 0,
-        })
+        Self::with_parts(num_vertices, faces.to_vec(), topology, components, boundary, options)
     }
 
     /// A solver on a triangle soup that [`HeatGeodesicSolver::new`] refuses: the union of the
@@ -126,13 +113,25 @@ impl HeatGeodesicSolver {
         debug_assert_eq!(topology.face_edges.len(), faces.len(), "the topology is the soup's");
         options.validate()?;
         let components = vertex_components(num_vertices, &faces).map(Arc::from);
+        Self::with_parts(num_vertices, faces, topology, components, None, options)
+    }
+
+    /// The solver of checked parts, with its worker pool and nothing factored yet.
+    fn with_parts(
+        num_vertices: usize,
+        faces: Vec<[u32; 3]>,
+        topology: EdgeTopology,
+        components: Option<Arc<[u32]>>,
+        boundary: Option<Arc<[bool]>>,
+        options: HeatOptions,
+    ) -> Result<Self, HeatError> {
         let pool = worker_pool(options.threads)?;
         Ok(Self {
             num_vertices,
             faces,
             topology: Arc::new(topology),
             components,
-            boundary: None,
+            boundary,
             options,
             pool,
             recycled: Arc::default(),
