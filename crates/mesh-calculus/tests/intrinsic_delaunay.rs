@@ -47,6 +47,12 @@ fn setup(mesh: &Mesh) -> (EdgeTopology, Vec<f64>) {
     (topology, lengths)
 }
 
+/// Whether two flip results ended on the same triangulation by as many flips: the same faces,
+/// the same edges on their sides, and so the same piece of the piecewise-smooth flip map.
+fn same_piece(a: &IntrinsicDelaunay, b: &IntrinsicDelaunay) -> bool {
+    a.faces == b.faces && a.face_edges == b.face_edges && a.num_flips == b.num_flips
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(a, b)| a * b).sum()
 }
@@ -133,8 +139,10 @@ proptest! {
         let plus = IntrinsicDelaunay::new(&topology, &mesh.faces, &shifted(1.0)).unwrap();
         let minus = IntrinsicDelaunay::new(&topology, &mesh.faces, &shifted(-1.0)).unwrap();
         // The VJP is that of the piece of the flip sequence we are on; skip near-ties where a
-        // step of h changes the sequence (measure zero, rare at h ≈ 1e-6).
-        prop_assume!(plus.faces == delaunay.faces && minus.faces == delaunay.faces);
+        // step of h changes the sequence (measure zero, rare at h ≈ 1e-6). The vertex triples
+        // alone do not tell: a sequence one flip longer has ended on the same triples with its
+        // edges, and so its lengths, numbered differently.
+        prop_assume!(same_piece(&plus, &delaunay) && same_piece(&minus, &delaunay));
 
         // Flipped lengths alone.
         let weights = rng.vector(lengths.len());
@@ -201,7 +209,7 @@ proptest! {
             "{finite_difference} vs {analytic}");
         // Where the fresh flips keep their sequence, the replay is them, bit for bit.
         let fresh = IntrinsicDelaunay::new(&topology, &mesh.faces, &shifted(1.0)).unwrap();
-        if fresh.faces == delaunay.faces && fresh.num_flips == delaunay.num_flips {
+        if same_piece(&fresh, &delaunay) {
             prop_assert_eq!(&fresh.edge_lengths, &plus.edge_lengths);
         }
     }

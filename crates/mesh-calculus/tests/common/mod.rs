@@ -165,16 +165,49 @@ pub enum Family {
     Grid,
 }
 
-/// Builds one mesh of a family, jittered (the amount keeps every face valid and non-flat),
-/// then moved by a random similarity.
+/// Smallest and largest corner angle of the mesh, in degrees.
+pub fn corner_angle_range(mesh: &Mesh) -> (f64, f64) {
+    let mut range = (180.0f64, 0.0f64);
+    for face in &mesh.faces {
+        for c in 0..3 {
+            let [a, b, d] = [0, 1, 2].map(|k| mesh.positions[face[(c + k) % 3] as usize]);
+            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let v = [d[0] - a[0], d[1] - a[1], d[2] - a[2]];
+            let cross =
+                [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+            let sine = (cross[0].powi(2) + cross[1].powi(2) + cross[2].powi(2)).sqrt();
+            let angle = sine.atan2(u[0] * v[0] + u[1] * v[1] + u[2] * v[2]).to_degrees();
+            range = (range.0.min(angle), range.1.max(angle));
+        }
+    }
+    range
+}
+
+/// Corner angles every generated mesh keeps, in degrees. The unjittered families lie inside
+/// (the coarsest torus spans 19.6°–118.4°); a jitter that leaves them, which happens on the
+/// coarse tori, is drawn again smaller. Without the bound a corner of 179.5° turned up, whose
+/// cotangent's third derivative is too large for the finite-difference checks' step.
+pub const CORNER_ANGLES: (f64, f64) = (10.0, 150.0);
+
+/// Builds one mesh of a family, jittered (redrawn at a smaller amount until every corner angle
+/// lies in [`CORNER_ANGLES`]), then moved by a random similarity.
 pub fn build(family: Family, size: usize, seed: u64) -> Mesh {
     let mut rng = Rng::new(seed);
-    let mut mesh = match family {
+    let base = match family {
         Family::Icosphere => icosphere(1 + size % 2),
         Family::Torus => torus(6 + size, 5 + size / 2),
         Family::Grid => grid(4 + size, 3 + size),
     };
-    jitter(&mut mesh, 0.15, &mut rng);
+    let mut amount = 0.15;
+    let mut mesh = loop {
+        let mut candidate = base.clone();
+        jitter(&mut candidate, amount, &mut rng);
+        let (smallest, largest) = corner_angle_range(&candidate);
+        if smallest >= CORNER_ANGLES.0 && largest <= CORNER_ANGLES.1 {
+            break candidate;
+        }
+        amount *= 0.8;
+    };
     let motion = Similarity::random(&mut rng);
     for p in &mut mesh.positions {
         *p = motion.apply(*p);
