@@ -140,8 +140,8 @@ proptest! {
         let minus = IntrinsicDelaunay::new(&topology, &mesh.faces, &shifted(-1.0)).unwrap();
         // The VJP is that of the piece of the flip sequence we are on; skip near-ties where a
         // step of h changes the sequence (measure zero, rare at h ≈ 1e-6). The vertex triples
-        // alone do not tell: a sequence one flip longer has ended on the same triples with its
-        // edges, and so its lengths, numbered differently.
+        // alone do not tell: sequences of 48 and 49 flips have ended on the same triples with
+        // two edges, and so their lengths, numbered the other way round.
         prop_assume!(same_piece(&plus, &delaunay) && same_piece(&minus, &delaunay));
 
         // Flipped lengths alone.
