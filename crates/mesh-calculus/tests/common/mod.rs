@@ -167,20 +167,14 @@ pub enum Family {
 
 /// Smallest and largest corner angle of the mesh, in degrees.
 pub fn corner_angle_range(mesh: &Mesh) -> (f64, f64) {
-    let mut range = (180.0f64, 0.0f64);
-    for face in &mesh.faces {
-        for c in 0..3 {
-            let [a, b, d] = [0, 1, 2].map(|k| mesh.positions[face[(c + k) % 3] as usize]);
-            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-            let v = [d[0] - a[0], d[1] - a[1], d[2] - a[2]];
-            let cross =
-                [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
-            let sine = (cross[0].powi(2) + cross[1].powi(2) + cross[2].powi(2)).sqrt();
-            let angle = sine.atan2(u[0] * v[0] + u[1] * v[1] + u[2] * v[2]).to_degrees();
-            range = (range.0.min(angle), range.1.max(angle));
-        }
-    }
-    range
+    let corner_lengths = mesh_calculus::corner_lengths_from_positions(&mesh.positions, &mesh.faces);
+    mesh_calculus::corner_angles(&corner_lengths)
+        .iter()
+        .flatten()
+        .map(|angle| angle.to_degrees())
+        .fold((180.0f64, 0.0f64), |(smallest, largest), angle| {
+            (smallest.min(angle), largest.max(angle))
+        })
 }
 
 /// Corner angles every generated mesh keeps, in degrees. The unjittered families lie inside
