@@ -18,6 +18,12 @@ use proptest::prelude::*;
 const STEP: f64 = 1e-6;
 const TOLERANCE: f64 = 1e-6;
 
+/// The random direction `δ` of [`directional_check`] for `seed`, and its step along it.
+fn direction_and_step(x: &[f64], seed: u64) -> (Vec<f64>, f64) {
+    let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-3);
+    (Rng::new(seed).vector(x.len()), STEP * scale)
+}
+
 /// Compares `⟨gradient, δ⟩` with the central difference of `loss` along `δ`.
 fn directional_check(
     loss: impl Fn(&[f64]) -> f64,
@@ -25,9 +31,7 @@ fn directional_check(
     gradient: &[f64],
     seed: u64,
 ) -> Result<(), TestCaseError> {
-    let delta = Rng::new(seed).vector(x.len());
-    let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-3);
-    let h = STEP * scale;
+    let (delta, h) = direction_and_step(x, seed);
     let plus: Vec<f64> = x.iter().zip(&delta).map(|(x, d)| x + h * d).collect();
     let minus: Vec<f64> = x.iter().zip(&delta).map(|(x, d)| x - h * d).collect();
     let finite_difference = (loss(&plus) - loss(&minus)) / (2.0 * h);
@@ -211,6 +215,14 @@ proptest! {
         let corner_bar = corner_cotans_vjp(&mollified_corners, &weights);
         let bar = corner_lengths_from_edges_vjp(&topology.face_edges, topology.num_edges(), &corner_bar);
         let gradient = mollified.edge_lengths_vjp(&bar);
+        // ε is a maximum over corners, linear on each piece; skip near-ties where the check's
+        // step crosses to another corner's piece (its second difference is then not zero).
+        let (delta, h) = direction_and_step(&lengths, seed ^ 11);
+        let epsilon = |sign: f64| {
+            let shifted: Vec<f64> = lengths.iter().zip(&delta).map(|(l, d)| l + sign * h * d).collect();
+            IntrinsicMollification::new(&topology.face_edges, &shifted, relative_delta).unwrap().epsilon
+        };
+        prop_assume!((epsilon(1.0) - 2.0 * mollified.epsilon + epsilon(-1.0)).abs() <= 1e-6 * h);
         directional_check(loss, &lengths, &gradient, seed ^ 11)?;
     }
 
